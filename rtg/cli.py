@@ -1,0 +1,120 @@
+"""The ``rtg`` command.
+
+A thin dispatcher: every leaf subcommand lives in its own module under :mod:`rtg._cli` and exposes
+
+* ``add_arguments(parser: argparse.ArgumentParser) -> None`` — declares its options, and
+* ``run(args: argparse.Namespace) -> int`` — parses them into the library's config dataclasses, calls the
+  library and returns the exit status.
+
+The table below is the one place that lists subcommands, so ``rtg --help`` works without importing torch
+or PyBullet. A subcommand whose module does not exist yet says so plainly (exit status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from rtg.errors import NotBuiltError, RtgError
+
+__all__ = ["main", "COMMANDS"]
+
+
+@dataclass(frozen=True)
+class Command:
+    """One leaf subcommand: its words on the command line, a one-line help, and its module."""
+
+    words: tuple[str, ...]
+    help: str
+    module: str
+    issue: str
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command(("demo",), "one full reach-to-grasp episode with the shipped model: report + video", "demo", "episodes"),
+    Command(("render",), "render one seeded scene to PNG (rgb, depth, segmentation)", "render", "foundation"),
+    Command(("dataset", "generate"), "generate a Dex-Net-format HDF5 grasp dataset in simulation", "dataset_generate", "dataset"),
+    Command(("dataset", "import-dexnet"), "Dex-Net 2.0 tensor folder -> HDF5", "dataset_import", "dataset"),
+    Command(("dataset", "export-dexnet"), "HDF5 -> Dex-Net 2.0 tensor folder", "dataset_export", "dataset"),
+    Command(("dataset", "check"), "fields, shapes, NaN/Inf, label balance of an HDF5 dataset", "dataset_check", "dataset"),
+    Command(("train",), "train a GQ-CNN from an HDF5 dataset (SGD with momentum)", "train", "grasp-quality network"),
+    Command(("evaluate-net",), "accuracy / precision / recall / AUC of a checkpoint on a dataset", "evaluate_net", "grasp-quality network"),
+    Command(("plan",), "plan a grasp on a user's own depth image", "plan", "plan"),
+    Command(("episodes",), "run N reach-to-grasp episodes and report per-component success", "episodes", "episodes"),
+    Command(("bench", "sim"), "benchmark the simulator: render ms/frame, steps/s, reset time", "bench_sim", "foundation"),
+    Command(("bench", "detect"), "benchmark object discovery on seeded scenes", "bench_detect", "object discovery"),
+    Command(("bench", "bo"), "the seed paper's grasp-search benchmark (trials to 20/10/5 %)", "bench_bo", "Bayesian grasp search"),
+    Command(("bench", "trajectory"), "compare trajectory generators and optimisers", "bench_trajectory", "reaching motion"),
+    Command(("bench", "net"), "GQ-CNN speed against the machine's conv FLOP/s limit", "bench_net", "grasp-quality network"),
+    Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset", "dataset"),
+)
+
+
+def _module_exists(name: str) -> bool:
+    return importlib.util.find_spec(f"rtg._cli.{name}") is not None
+
+
+def _top_help() -> str:
+    lines = ["usage: rtg <command> [options]", "", "rtg: robotic reach-to-grasp learning", "", "commands:"]
+    width = max(len(" ".join(c.words)) for c in COMMANDS)
+    for c in COMMANDS:
+        built = "" if _module_exists(c.module) else f"  [not built yet: {c.issue} issue]"
+        lines.append(f"  {' '.join(c.words):<{width}}  {c.help}{built}")
+    lines += ["", "Run 'rtg <command> --help' for the options of one command."]
+    return "\n".join(lines)
+
+
+def _find(argv: Sequence[str]) -> tuple[Command | None, list[str]]:
+    for c in sorted(COMMANDS, key=lambda c: -len(c.words)):
+        n = len(c.words)
+        if tuple(argv[:n]) == c.words:
+            return c, list(argv[n:])
+    return None, list(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(_top_help())
+        return 0
+    if argv[0] == "--version":
+        from rtg import __version__
+
+        print(f"rtg {__version__}")
+        return 0
+    cmd, rest = _find(argv)
+    if cmd is None:
+        groups = sorted({c.words[0] for c in COMMANDS if len(c.words) > 1})
+        if argv[0] in groups:
+            subs = [c.words[1] for c in COMMANDS if c.words[0] == argv[0]]
+            print(f"rtg {argv[0]}: choose one of: {', '.join(subs)}", file=sys.stderr)
+        else:
+            print(f"rtg: unknown command {argv[0]!r}; run 'rtg --help'", file=sys.stderr)
+        return 2
+    name = " ".join(cmd.words)
+    if not _module_exists(cmd.module):
+        print(f"rtg {name}: not built yet (part of the {cmd.issue} issue)", file=sys.stderr)
+        return 2
+    module = importlib.import_module(f"rtg._cli.{cmd.module}")
+    parser = argparse.ArgumentParser(prog=f"rtg {name}", description=cmd.help)
+    module.add_arguments(parser)
+    args = parser.parse_args(rest)
+    try:
+        return int(module.run(args) or 0)
+    except NotBuiltError as exc:
+        print(f"rtg {name}: {exc}", file=sys.stderr)
+        return 2
+    except RtgError as exc:
+        print(f"rtg {name}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"rtg {name}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
