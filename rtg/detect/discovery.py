@@ -1,0 +1,627 @@
+"""Depth-seeded GrabCut object discovery.
+
+The pipeline for one RGB-D frame (all steps in the camera frame, OpenCV axes, metres):
+
+1. back-project the depth image with K; fit the table plane robustly (RANSAC on a seeded random subset of
+   the valid pixels, then least-squares refits on the inliers); NaN / zero holes take no part;
+2. the *seed mask*: valid pixels higher than ``min_height_m`` above the plane (and below ``max_height_m``),
+   cleaned by a morphological opening;
+3. candidate regions: connected components of the seed mask after cutting it along depth discontinuities
+   (the far side of every occluding contour), then split further by colour where one region holds two
+   clearly different hues (k-means with two clusters on shading-invariant chromaticity); small fragments
+   are merged back into their neighbours;
+4. per region, a GrabCut trimap on a cropped ROI: sure foreground = the region's core (eroded),
+   probable foreground = the region, probable background = a ring around it, sure background = the rest
+   (other regions and, by default, table pixels a little away from the region); ``cv2.grabCut`` refines it
+   on the ROI (downsampled when the ROI is large), seeded through ``cv2.setRNGSeed`` from the caller's
+   generator;
+5. pixels claimed by two refined masks go to the nearer seed region; each mask becomes a :class:`Detection`.
+
+Without a colour image (``rgb=None``) GrabCut runs on an image built from the surface normals and the
+height above the table, and colour splitting is skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from rtg.colors import dominant_color_name
+from rtg.detect.geometry import (
+    Plane,
+    backproject,
+    check_depth,
+    check_intrinsics,
+    check_rgb,
+    fit_table_plane,
+    surface_normals,
+    valid_mask,
+)
+from rtg.detect.types import Detection
+from rtg.errors import ConfigError, DetectionError
+
+__all__ = ["DiscoveryConfig", "GrabCutDiscovery", "DiscoveryResult"]
+
+
+@dataclass(frozen=True)
+class DiscoveryConfig:
+    """Settings of :class:`GrabCutDiscovery`.
+
+    Attributes:
+        seed: seed of the generator used when ``discover`` gets ``rng=None``.
+        max_depth_m: depths at or beyond this are treated as holes, metres.
+        plane_threshold_m: RANSAC / refit inlier distance to the table plane, metres.
+        ransac_iterations: plane hypotheses.
+        ransac_samples: at most this many valid points take part in the plane fit.
+        min_height_m: a pixel belongs to the seed mask above this height over the table, metres.
+        max_height_m: ... and below this height (drops the robot arm reaching in from above), metres.
+        min_area_px: regions (and final masks) smaller than this many pixels are dropped.
+        open_radius_px: radius of the morphological opening of the seed mask, pixels (0 = none).
+        depth_jump_m: an occluding contour is a depth step larger than
+            ``max(depth_jump_m, depth_jump_rel * z)`` between 4-neighbours, metres.
+        depth_jump_rel: relative part of the step threshold (per metre of depth).
+        split_by_color: split regions holding two distinct hues (needs rgb).
+        color_split_distance: minimum distance between the two k-means centres in the chromaticity plane
+            (unit hue vector × min(chroma, 40), CIE-Lab units) for a colour split.
+        color_min_fraction: each colour part must hold at least this fraction of the region's pixels.
+        max_color_splits: recursion depth of colour splitting (2**depth parts at most per region).
+        min_fragment_fraction: a fragment smaller than this fraction of its connected component is merged
+            back into its neighbour rather than kept as an object.
+        refine: run GrabCut; False returns the depth seed regions (the baseline GrabCut is measured against).
+        grabcut_iterations: ``cv2.grabCut`` iterations.
+        margin_px: ROI margin around the region's bounding box, pixels (at least), ...
+        margin_frac: ... or this fraction of the box's larger side, whichever is larger.
+        ring_px: width of the probable-background ring around the region, pixels; beyond it is sure
+            background.
+        core_erode_px: the sure-foreground core is the region eroded by this many pixels.
+        table_background_m: ring pixels with valid depth lower than this above the table and at least
+            ``table_background_gap_px`` from the region are sure background (None: leave them probable).
+        table_background_gap_px: see ``table_background_m``.
+        grabcut_max_side: the ROI is downsampled so that its larger side is at most this many pixels.
+        normal_image_height_m: height that maps to 255 in the depth-only GrabCut image, metres.
+    """
+
+    seed: int = 0
+    max_depth_m: float = 5.0
+    plane_threshold_m: float = 0.005
+    ransac_iterations: int = 128
+    ransac_samples: int = 4000
+    min_height_m: float = 0.008
+    max_height_m: float = 0.35
+    min_area_px: int = 60
+    open_radius_px: int = 1
+    depth_jump_m: float = 0.015
+    depth_jump_rel: float = 0.02
+    split_by_color: bool = True
+    color_split_distance: float = 20.0
+    color_min_fraction: float = 0.1
+    max_color_splits: int = 3
+    min_fragment_fraction: float = 0.08
+    refine: bool = True
+    grabcut_iterations: int = 4
+    margin_px: int = 10
+    margin_frac: float = 0.25
+    ring_px: int = 8
+    core_erode_px: int = 3
+    table_background_m: float | None = 0.003
+    table_background_gap_px: int = 3
+    grabcut_max_side: int = 160
+    normal_image_height_m: float = 0.15
+
+    def __post_init__(self) -> None:
+        positive = (
+            "max_depth_m",
+            "plane_threshold_m",
+            "min_height_m",
+            "depth_jump_m",
+            "color_split_distance",
+            "normal_image_height_m",
+        )
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a finite number > 0, found {v!r}")
+        ints_min = {
+            "ransac_iterations": 1,
+            "ransac_samples": 50,
+            "min_area_px": 1,
+            "open_radius_px": 0,
+            "max_color_splits": 0,
+            "grabcut_iterations": 1,
+            "margin_px": 1,
+            "ring_px": 1,
+            "core_erode_px": 0,
+            "table_background_gap_px": 0,
+            "grabcut_max_side": 16,
+            "seed": 0,
+        }
+        for name, lo in ints_min.items():
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
+                raise ConfigError(f"DiscoveryConfig.{name}: expected an int >= {lo}, found {v!r}")
+        if not self.max_height_m > self.min_height_m:
+            raise ConfigError(
+                f"DiscoveryConfig.max_height_m: expected > min_height_m={self.min_height_m}, found {self.max_height_m}"
+            )
+        for name in ("depth_jump_rel", "margin_frac"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and 0 <= v <= 1):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a number in [0, 1], found {v!r}")
+        for name in ("color_min_fraction", "min_fragment_fraction"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0 <= v < 0.5):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a number in [0, 0.5), found {v!r}")
+        tb = self.table_background_m
+        if tb is not None and not (isinstance(tb, (int, float)) and 0 < tb <= self.min_height_m):
+            raise ConfigError(
+                f"DiscoveryConfig.table_background_m: expected None or in (0, min_height_m={self.min_height_m}], "
+                f"found {tb!r}"
+            )
+        for name in ("split_by_color", "refine"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a bool, found {getattr(self, name)!r}")
+
+    def replace(self, **changes: object) -> DiscoveryConfig:
+        """A copy with some fields changed (validated again)."""
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        kw.update(changes)
+        return DiscoveryConfig(**kw)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True, eq=False)
+class DiscoveryResult:
+    """Everything :meth:`GrabCutDiscovery.run` computed for one frame.
+
+    Attributes:
+        detections: the objects, sorted left to right by pixel centroid column.
+        plane: the fitted table plane (None when the table plane could not be fitted).
+        seed_labels: (H, W) int32, candidate region of each pixel before GrabCut (0 = none, 1..R).
+        height: (H, W) float32, metres above the table plane, NaN at holes.
+    """
+
+    detections: list[Detection]
+    plane: Plane | None
+    seed_labels: np.ndarray
+    height: np.ndarray
+
+
+def _as_rng(rng: np.random.Generator | int | None, default_seed: int) -> np.random.Generator:
+    if rng is None:
+        return np.random.default_rng(default_seed)
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
+        return np.random.default_rng(int(rng))
+    raise ConfigError(f"rng: expected a numpy Generator, an int seed or None, found {type(rng).__name__}")
+
+
+def _disk(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+
+
+def _bbox(mask: np.ndarray) -> tuple[int, int, int, int]:
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
+
+
+def _fill_nearest(labels: np.ndarray, region: np.ndarray) -> np.ndarray:
+    """Give every unlabelled pixel of ``region`` the label of the nearest labelled pixel."""
+    known = labels > 0
+    if not known.any():
+        return labels
+    todo = region & ~known
+    if not todo.any():
+        return labels
+    _, (ri, ci) = ndimage.distance_transform_edt(~known, return_indices=True)
+    out = labels.copy()
+    out[todo] = labels[ri[todo], ci[todo]]
+    return out
+
+
+def _merge_small(labels: np.ndarray, region: np.ndarray, min_px: int) -> np.ndarray:
+    """Relabel fragments smaller than ``min_px`` to their nearest larger neighbour; labels renumbered 1..n."""
+    ids, counts = np.unique(labels[labels > 0], return_counts=True)
+    keep = ids[counts >= min_px]
+    if len(keep) == 0:
+        keep = ids[np.argmax(counts) : np.argmax(counts) + 1]
+    out = np.zeros_like(labels)
+    for new, i in enumerate(keep, start=1):
+        out[labels == i] = new
+    return _fill_nearest(out, region)
+
+
+def _chroma_features(lab: np.ndarray) -> np.ndarray:
+    """(N, 3) uint8 Lab (OpenCV scale) -> (N, 2) float: unit hue vector × min(chroma, 40)."""
+    ab = lab[:, 1:3].astype(np.float64) - 128.0
+    c = np.linalg.norm(ab, axis=1, keepdims=True)
+    return ab / np.maximum(c, 1e-6) * np.minimum(c, 40.0)
+
+
+def _two_means(x: np.ndarray, iterations: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """Deterministic 2-means (farthest-point initialisation). Returns (labels (N,) in {0,1}, centres (2, d))."""
+    c0 = x[np.argmax(np.linalg.norm(x - x.mean(axis=0), axis=1))]
+    c1 = x[np.argmax(np.linalg.norm(x - c0, axis=1))]
+    centres = np.stack([c0, c1])
+    lab = np.zeros(len(x), dtype=np.int64)
+    for _ in range(iterations):
+        d = np.linalg.norm(x[:, None, :] - centres[None], axis=2)
+        new = np.argmin(d, axis=1)
+        if np.array_equal(new, lab) and _ > 0:
+            break
+        lab = new
+        for k in range(2):
+            if np.any(lab == k):
+                centres[k] = x[lab == k].mean(axis=0)
+    return lab, centres
+
+
+class GrabCutDiscovery:
+    """Finds every object standing on a table in one RGB-D (or depth-only) frame.
+
+    Args:
+        config: the settings; the default suits a 640×480 camera 0.6–0.8 m above the table.
+    """
+
+    def __init__(self, config: DiscoveryConfig | None = None) -> None:
+        self.config = config if config is not None else DiscoveryConfig()
+        if not isinstance(self.config, DiscoveryConfig):
+            raise ConfigError(f"GrabCutDiscovery: expected a DiscoveryConfig, found {type(self.config).__name__}")
+
+    # ------------------------------------------------------------------ public
+    def discover(
+        self,
+        rgb: np.ndarray | None,
+        depth: np.ndarray,
+        K: np.ndarray,
+        *,
+        rng: np.random.Generator | int | None = None,
+    ) -> list[Detection]:
+        """Detect the objects on the table.
+
+        Args:
+            rgb: (H, W, 3) uint8 colour image registered with ``depth``, or None for a depth-only camera.
+            depth: (H, W) float32, metres along the optical axis; NaN, inf or 0 mark holes.
+            K: (3, 3) pinhole intrinsics, pixels.
+            rng: generator (or int seed) for the plane fit and GrabCut; None uses ``config.seed``.
+                Same input and same generator state give identical masks.
+
+        Returns:
+            One :class:`Detection` per object, sorted left to right by pixel centroid; [] for an empty table.
+
+        Raises:
+            InputError: wrong type, shape or dtype of an input.
+            DetectionError: too few valid depth pixels to find the table.
+        """
+        return self.run(rgb, depth, K, rng=rng).detections
+
+    def run(
+        self,
+        rgb: np.ndarray | None,
+        depth: np.ndarray,
+        K: np.ndarray,
+        *,
+        rng: np.random.Generator | int | None = None,
+    ) -> DiscoveryResult:
+        """Like :meth:`discover`, but also returns the table plane, the seed regions and the height map."""
+        depth = check_depth(depth)
+        rgb = check_rgb(rgb, depth.shape)
+        K = check_intrinsics(K)
+        gen = _as_rng(rng, self.config.seed)
+        return self._run(rgb, depth, K, gen)
+
+    # ------------------------------------------------------------------ steps
+    def _run(self, rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray, rng: np.random.Generator) -> DiscoveryResult:
+        cfg = self.config
+        valid = valid_mask(depth, cfg.max_depth_m)
+        n_valid = int(valid.sum())
+        if n_valid < 50:
+            raise DetectionError(
+                f"depth: only {n_valid} of {depth.size} pixels have a valid depth (finite, > 0, "
+                f"< {cfg.max_depth_m} m); cannot find the table"
+            )
+        depth = np.where(valid, depth, np.float32(np.nan))
+        points = backproject(depth, K)
+        stride = max(1, int(np.sqrt(n_valid / (4 * cfg.ransac_samples))))
+        sub = points[::stride, ::stride][valid[::stride, ::stride]]
+        plane = fit_table_plane(
+            sub,
+            rng,
+            threshold_m=cfg.plane_threshold_m,
+            iterations=cfg.ransac_iterations,
+            max_samples=cfg.ransac_samples,
+        )
+        height = plane.height(points).astype(np.float32)
+        with np.errstate(invalid="ignore"):
+            seed = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
+        if cfg.open_radius_px > 0:
+            seed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.open_radius_px)).astype(bool)
+        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB) if (rgb is not None and cfg.split_by_color) else None
+        labels = self._regions(seed, depth, lab)
+        n_regions = int(labels.max())
+        if n_regions == 0:
+            return DiscoveryResult([], plane, labels, height)
+        if cfg.refine:
+            image = rgb if rgb is not None else self._geometry_image(points, height)
+            masks, scores = self._refine_all(image, labels, height, valid, rng)
+        else:
+            masks = [labels == i for i in range(1, n_regions + 1)]
+            scores = [1.0] * n_regions
+        dets = []
+        for m, s in zip(masks, scores):
+            if int(m.sum()) < cfg.min_area_px:
+                continue
+            dets.append(self._describe(m, s, rgb, points, height, valid, K, plane))
+        dets.sort(key=lambda d: (d.centroid_px[0], d.centroid_px[1]))
+        dets = [_relabel(d, i) for i, d in enumerate(dets)]
+        return DiscoveryResult(dets, plane, labels, height)
+
+    def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None) -> np.ndarray:
+        """Candidate regions of the seed mask: (H, W) int32 labels 0 (none) or 1..R."""
+        cfg = self.config
+        n, comp, stats, _ = cv2.connectedComponentsWithStats(seed.astype(np.uint8), connectivity=8)
+        cut = self._far_side_of_jumps(depth) & seed
+        out = np.zeros(seed.shape, dtype=np.int32)
+        nxt = 1
+        for i in range(1, n):
+            if stats[i, cv2.CC_STAT_AREA] < cfg.min_area_px:
+                continue
+            x, y, w, h = stats[i, :4]
+            sl = (slice(y, y + h), slice(x, x + w))
+            region = comp[sl] == i
+            parts = self._split_depth(region, cut[sl])
+            pieces: list[np.ndarray] = []
+            for p in parts:
+                if lab is not None:
+                    pieces.extend(self._split_color(p, lab[sl], cfg.max_color_splits))
+                else:
+                    pieces.append(p)
+            for p in pieces:
+                out[sl][p] = nxt
+                nxt += 1
+        return out
+
+    def _far_side_of_jumps(self, depth: np.ndarray) -> np.ndarray:
+        """(H, W) bool: pixels farther than a 4-neighbour by more than the step threshold."""
+        cfg = self.config
+        z = depth
+        thr = np.maximum(cfg.depth_jump_m, cfg.depth_jump_rel * np.nan_to_num(z, nan=0.0))
+        far = np.zeros(z.shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            dv = z[1:, :] - z[:-1, :]  # >0: lower pixel is farther
+            far[1:, :] |= dv > thr[1:, :]
+            far[:-1, :] |= -dv > thr[:-1, :]
+            du = z[:, 1:] - z[:, :-1]
+            far[:, 1:] |= du > thr[:, 1:]
+            far[:, :-1] |= -du > thr[:, :-1]
+        return far
+
+    def _split_depth(self, region: np.ndarray, cut: np.ndarray) -> list[np.ndarray]:
+        cfg = self.config
+        if not cut.any():
+            return [region]
+        core = region & ~cut
+        n, lbl = cv2.connectedComponents(core.astype(np.uint8), connectivity=4)
+        if n <= 2:
+            return [region]
+        total = int(region.sum())
+        min_px = max(cfg.min_area_px, int(cfg.min_fragment_fraction * total))
+        lbl = _merge_small(lbl.astype(np.int32), region, min_px)
+        return [lbl == k for k in range(1, int(lbl.max()) + 1)]
+
+    def _split_color(self, region: np.ndarray, lab: np.ndarray, depth_left: int) -> list[np.ndarray]:
+        cfg = self.config
+        total = int(region.sum())
+        if depth_left <= 0 or total < 2 * cfg.min_area_px:
+            return [region]
+        feats = _chroma_features(lab[region])
+        assign, centres = _two_means(feats)
+        sep = float(np.linalg.norm(centres[0] - centres[1]))
+        frac = min(np.mean(assign == 0), np.mean(assign == 1))
+        if sep < cfg.color_split_distance or frac < cfg.color_min_fraction:
+            return [region]
+        img = np.zeros(region.shape, dtype=np.uint8)
+        img[region] = (assign + 1).astype(np.uint8)
+        img = cv2.medianBlur(img, 5)
+        img[~region] = 0
+        min_px = max(cfg.min_area_px, int(cfg.color_min_fraction * total))
+        labels = np.zeros(region.shape, dtype=np.int32)
+        nxt = 1
+        for k in (1, 2):
+            n, cc, stats, _ = cv2.connectedComponentsWithStats((img == k).astype(np.uint8), connectivity=4)
+            for j in range(1, n):
+                if stats[j, cv2.CC_STAT_AREA] >= min_px:
+                    labels[cc == j] = nxt
+                    nxt += 1
+        if nxt <= 2:
+            return [region]
+        labels = _fill_nearest(labels, region)
+        out: list[np.ndarray] = []
+        for k in range(1, nxt):
+            out.extend(self._split_color(labels == k, lab, depth_left - 1))
+        return out
+
+    def _geometry_image(self, points: np.ndarray, height: np.ndarray) -> np.ndarray:
+        """(H, W, 3) uint8 image for GrabCut without colour: normal x, normal y, height above the table."""
+        n = surface_normals(points)
+        img = np.empty(height.shape + (3,), dtype=np.uint8)
+        img[..., 0] = np.clip((n[..., 0] + 1.0) * 127.5, 0, 255).astype(np.uint8)
+        img[..., 1] = np.clip((n[..., 1] + 1.0) * 127.5, 0, 255).astype(np.uint8)
+        h = np.nan_to_num(height, nan=0.0) / self.config.normal_image_height_m
+        img[..., 2] = np.clip(h * 255.0, 0, 255).astype(np.uint8)
+        return img
+
+    def _refine_all(
+        self,
+        image: np.ndarray,
+        labels: np.ndarray,
+        height: np.ndarray,
+        valid: np.ndarray,
+        rng: np.random.Generator,
+    ) -> tuple[list[np.ndarray], list[float]]:
+        n_regions = int(labels.max())
+        seeds = rng.integers(0, 2**31 - 1, size=n_regions)
+        masks, scores = [], []
+        claims = np.zeros(labels.shape, dtype=np.int32)
+        for i in range(1, n_regions + 1):
+            m = self._refine_one(image, labels, i, height, valid, int(seeds[i - 1]))
+            seedmask = labels == i
+            inter = np.logical_and(m, seedmask).sum()
+            union = np.logical_or(m, seedmask).sum()
+            masks.append(m)
+            scores.append(float(inter / union) if union else 0.0)
+            claims += m
+        if (claims > 1).any():
+            _, (ri, ci) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+            owner = labels[ri, ci]
+            conflict = claims > 1
+            for i, m in enumerate(masks, start=1):
+                m[conflict & (owner != i)] = False
+        return masks, scores
+
+    def _refine_one(
+        self,
+        image: np.ndarray,
+        labels: np.ndarray,
+        i: int,
+        height: np.ndarray,
+        valid: np.ndarray,
+        cv_seed: int,
+    ) -> np.ndarray:
+        cfg = self.config
+        H, W = labels.shape
+        region_full = labels == i
+        x0, y0, x1, y1 = _bbox(region_full)
+        m = max(cfg.margin_px, int(round(cfg.margin_frac * max(x1 - x0, y1 - y0))), cfg.ring_px + 2)
+        X0, Y0, X1, Y1 = max(0, x0 - m), max(0, y0 - m), min(W, x1 + m), min(H, y1 + m)
+        sl = (slice(Y0, Y1), slice(X0, X1))
+        region = region_full[sl]
+        others = (labels[sl] > 0) & ~region
+        dist_out = cv2.distanceTransform((~region).astype(np.uint8), cv2.DIST_L2, 3)
+        dist_in = cv2.distanceTransform(region.astype(np.uint8), cv2.DIST_L2, 3)
+        core = dist_in > cfg.core_erode_px
+        if not core.any():
+            core = dist_in >= 0.5 * dist_in.max()
+        tri = np.full(region.shape, cv2.GC_BGD, dtype=np.uint8)
+        tri[dist_out <= cfg.ring_px] = cv2.GC_PR_BGD
+        if cfg.table_background_m is not None:
+            with np.errstate(invalid="ignore"):
+                table = valid[sl] & (height[sl] < cfg.table_background_m)
+            tri[table & (dist_out > cfg.table_background_gap_px)] = cv2.GC_BGD
+        tri[others] = cv2.GC_BGD
+        tri[region] = cv2.GC_PR_FGD
+        tri[core] = cv2.GC_FGD
+        sure_bg = tri == cv2.GC_BGD
+        if not sure_bg.any() and not (tri == cv2.GC_PR_BGD).any():
+            out = np.zeros((H, W), dtype=bool)
+            out[sl] = region
+            return out
+        img = np.ascontiguousarray(image[sl])
+        h, w = region.shape
+        scale = min(1.0, cfg.grabcut_max_side / max(h, w))
+        if scale < 1.0:
+            size = (max(2, int(round(w * scale))), max(2, int(round(h * scale))))
+            img_s = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+            tri_s = cv2.resize(tri, size, interpolation=cv2.INTER_NEAREST)
+        else:
+            img_s, tri_s = img, tri.copy()
+        has_fg = np.isin(tri_s, (cv2.GC_FGD, cv2.GC_PR_FGD)).any()
+        has_bg = np.isin(tri_s, (cv2.GC_BGD, cv2.GC_PR_BGD)).any()
+        if has_fg and has_bg:
+            bgd = np.zeros((1, 65), np.float64)
+            fgd = np.zeros((1, 65), np.float64)
+            cv2.setRNGSeed(cv_seed)
+            try:
+                cv2.grabCut(img_s, tri_s, None, bgd, fgd, cfg.grabcut_iterations, cv2.GC_INIT_WITH_MASK)
+                fg = np.isin(tri_s, (cv2.GC_FGD, cv2.GC_PR_FGD))
+            except cv2.error:  # degenerate colour model (e.g. a constant ROI): keep the seed
+                fg = np.isin(tri_s, (cv2.GC_FGD, cv2.GC_PR_FGD))
+        else:
+            fg = np.isin(tri_s, (cv2.GC_FGD, cv2.GC_PR_FGD))
+        if scale < 1.0:
+            fg = cv2.resize(fg.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR) > 0.5
+        fg = (fg | core) & ~sure_bg
+        n, cc = cv2.connectedComponents(fg.astype(np.uint8), connectivity=8)
+        if n > 2:
+            keep = np.unique(cc[core & fg])
+            fg = np.isin(cc, keep[keep > 0])
+        fg = ndimage.binary_fill_holes(fg) & ~(others)
+        out = np.zeros((H, W), dtype=bool)
+        out[sl] = fg
+        return out
+
+    def _describe(
+        self,
+        mask: np.ndarray,
+        score: float,
+        rgb: np.ndarray | None,
+        points: np.ndarray,
+        height: np.ndarray,
+        valid: np.ndarray,
+        K: np.ndarray,
+        plane: Plane,
+    ) -> Detection:
+        cfg = self.config
+        vs, us = np.nonzero(mask)
+        area = int(len(us))
+        bbox = (int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1)
+        mv = mask & valid
+        valid_frac = float(mv.sum()) / area
+        pts = points[mv].astype(np.float64)
+        hts = height[mv].astype(np.float64)
+        if len(pts):
+            centroid = np.median(pts, axis=0)
+            z = pts[:, 2]
+            area_m2 = float(np.sum(z * z) / (K[0, 0] * K[1, 1]) * (area / len(pts)))
+            top = float(np.percentile(hts, 98))
+            body = pts[hts > 0.5 * cfg.min_height_m]
+            if len(body) < 3:
+                body = pts
+            e1 = np.cross(plane.normal, [1.0, 0.0, 0.0])
+            if np.linalg.norm(e1) < 1e-6:
+                e1 = np.cross(plane.normal, [0.0, 1.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(plane.normal, e1)
+            xy = np.stack([body @ e1, body @ e2], axis=1)
+            xy -= xy.mean(axis=0)
+            if len(xy) >= 3:
+                _, _, vt = np.linalg.svd(xy, full_matrices=False)
+                proj = xy @ vt.T
+                ext = np.percentile(proj, 99, axis=0) - np.percentile(proj, 1, axis=0)
+            else:
+                ext = np.zeros(2)
+            size = np.array([max(ext), min(ext), max(top, 0.0)], dtype=np.float64)
+        else:
+            centroid = np.full(3, np.nan)
+            area_m2, top, size = float("nan"), float("nan"), np.full(3, np.nan)
+        mean_rgb = None
+        color = None
+        if rgb is not None:
+            inner = cv2.erode(mask.astype(np.uint8), _disk(2)).astype(bool)
+            if inner.sum() < 10:
+                inner = mask
+            px = rgb[inner]
+            mean_rgb = px.mean(axis=0) / 255.0
+            color = dominant_color_name(px)
+        return Detection(
+            mask=mask,
+            bbox=bbox,
+            score=float(score) * valid_frac,
+            centroid_px=(float(us.mean()), float(vs.mean())),
+            centroid_cam=centroid,
+            mean_rgb=mean_rgb,
+            color=color,
+            area_px=area,
+            area_m2=area_m2,
+            size_m=size,
+            height_m=top,
+        )
+
+
+def _relabel(d: Detection, label: int) -> Detection:
+    from dataclasses import replace
+
+    return replace(d, label=label)

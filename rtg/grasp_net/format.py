@@ -1,0 +1,93 @@
+"""The Dex-Net-format HDF5 layout: field names, shapes, dtypes, attributes and split names.
+
+One HDF5 file mirrors the Dex-Net 2.0 GQ-CNN tensors (see DESIGN.md, "Dex-Net-format HDF5"):
+
+=========================  ======================  ====================================================
+dataset                    shape, dtype            meaning
+=========================  ======================  ====================================================
+``depth_ims_tf_table``     (N, 32, 32, 1) float32  depth crop, metres, grasp-centred, jaw axis = middle row
+``hand_poses``             (N, 7) float32          v, u, z (m), θ (rad), v − cy, u − cx, jaw width (px)
+``robust_ferrari_canny``   (N,) float32            robust ε; label = value > ``attrs["metric_thresh"]``
+``ferrari_canny``          (N,) float32            non-robust ε
+``force_closure``          (N,) uint8              1 when the contacts are in force closure
+``grasp_success``          (N,) uint8, optional    physics label from a simulated close-and-lift
+``object_labels`` …        (N,) int32              ``object_labels``, ``pose_labels``, ``image_labels``
+``splits/<name>/…``        (M,) int64              ``train_indices``, ``val_indices``
+=========================  ======================  ====================================================
+
+File attributes: ``format_version``, ``metric_thresh``, ``camera_intrinsics`` ((3, 3) float64, NaN when
+unknown, e.g. an imported Dex-Net folder), ``gripper_width`` (m), ``generator_config`` (JSON text), ``seed``,
+plus the commit counters that make appending crash-safe: ``num_rows`` (rows committed) and ``num_shards``
+(shards committed; the ids of committed shards in the ``shard_ids`` dataset, their end rows in
+``shard_ends``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "FORMAT_VERSION",
+    "DEFAULT_METRIC_THRESH",
+    "IMAGE_SIZE",
+    "FieldSpec",
+    "FIELDS",
+    "REQUIRED_FIELDS",
+    "OPTIONAL_FIELDS",
+    "LABEL_FIELDS",
+    "SPLIT_NAMES",
+    "field_spec",
+]
+
+FORMAT_VERSION = 1
+"""Version of rtg's HDF5 layout, stored as ``attrs["format_version"]``."""
+
+DEFAULT_METRIC_THRESH = 0.002
+"""Dex-Net 2.0's positive threshold on ``robust_ferrari_canny``."""
+
+IMAGE_SIZE = 32
+"""Side of the grasp-aligned crop, pixels."""
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One per-datapoint field: name, trailing shape (after N) and dtype."""
+
+    name: str
+    shape: tuple[int, ...]
+    dtype: np.dtype
+    required: bool = True
+
+    def describe(self) -> str:
+        """``"(N, 32, 32, 1) float32"``-style text for error messages."""
+        dims = ", ".join(["N", *map(str, self.shape)])
+        return f"({dims}) {self.dtype.name}"
+
+
+FIELDS: tuple[FieldSpec, ...] = (
+    FieldSpec("depth_ims_tf_table", (IMAGE_SIZE, IMAGE_SIZE, 1), np.dtype(np.float32)),
+    FieldSpec("hand_poses", (7,), np.dtype(np.float32)),
+    FieldSpec("robust_ferrari_canny", (), np.dtype(np.float32)),
+    FieldSpec("ferrari_canny", (), np.dtype(np.float32)),
+    FieldSpec("force_closure", (), np.dtype(np.uint8)),
+    FieldSpec("grasp_success", (), np.dtype(np.uint8), required=False),
+    FieldSpec("object_labels", (), np.dtype(np.int32)),
+    FieldSpec("pose_labels", (), np.dtype(np.int32)),
+    FieldSpec("image_labels", (), np.dtype(np.int32)),
+)
+REQUIRED_FIELDS: tuple[str, ...] = tuple(f.name for f in FIELDS if f.required)
+OPTIONAL_FIELDS: tuple[str, ...] = tuple(f.name for f in FIELDS if not f.required)
+LABEL_FIELDS: tuple[str, ...] = ("robust_ferrari_canny", "ferrari_canny", "force_closure", "grasp_success")
+"""Fields a training label can be derived from (thresholded at ``metric_thresh`` for the ε metrics)."""
+
+SPLIT_NAMES: tuple[str, ...] = ("image_wise", "pose_wise", "object_wise")
+"""Splits rtg stores: random over datapoints (Dex-Net's image-wise), by (object, stable pose), by object."""
+
+_BY_NAME = {f.name: f for f in FIELDS}
+
+
+def field_spec(name: str) -> FieldSpec:
+    """The :class:`FieldSpec` of a field name (KeyError for an unknown one)."""
+    return _BY_NAME[name]

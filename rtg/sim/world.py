@@ -1,0 +1,296 @@
+"""The simulated tabletop: floor, table, a Franka Panda, objects, and an RGB-D camera.
+
+Each :class:`World` owns one PyBullet ``BulletClient`` in DIRECT (headless) mode — never the implicit default
+client — so several worlds coexist in one process. :meth:`World.reset` rebuilds the scene from scratch
+(``resetSimulation``), which makes a scene a pure function of its seed: the same seed gives bit-identical
+images whatever happened before.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from rtg.errors import AssetError, ConfigError, SimulationError
+from rtg.sim.camera import Camera
+from rtg.sim.config import SimConfig
+from rtg.sim.robot import PandaRobot
+from rtg.sim.types import ObjectInfo, Observation
+
+__all__ = ["World", "TABLE_EXTENT", "TABLE_CENTER_XY", "LIFT_HEIGHT", "HOLD_STEPS"]
+
+#: Table top half extents (x, y) in metres and its centre in the world xy plane.
+TABLE_EXTENT = (0.40, 0.50)
+TABLE_CENTER_XY = (0.60, 0.0)
+TABLE_RGBA = (0.75, 0.75, 0.75, 1.0)
+FLOOR_RGBA = (0.35, 0.35, 0.38, 1.0)
+#: Grasp check: the object's lowest point at least this far above the table top (m) ...
+LIFT_HEIGHT = 0.10
+#: ... after holding it for this many simulation steps (2 s at 240 Hz).
+HOLD_STEPS = 480
+
+
+def _pybullet_data() -> str:
+    import pybullet_data
+
+    return pybullet_data.getDataPath()
+
+
+class World:
+    """A headless PyBullet world for reach-to-grasp episodes.
+
+    Args:
+        config: scene, camera and physics settings.
+
+    Attributes:
+        client: the world's own ``pybullet_utils.bullet_client.BulletClient`` (DIRECT), for power users.
+        robot: the :class:`~rtg.sim.robot.PandaRobot` (None when ``config.with_robot`` is False).
+        camera: the RGB-D :class:`~rtg.sim.camera.Camera`.
+        objects: :class:`ObjectInfo` of the current scene (empty before :meth:`reset`).
+    """
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        import pybullet as pb
+        from pybullet_utils.bullet_client import BulletClient
+
+        self.config = config if config is not None else SimConfig()
+        if not isinstance(self.config, SimConfig):
+            raise ConfigError(f"World: expected a SimConfig, found {type(self.config).__name__}")
+        self._assets = self._catalogue()  # fail fast on a bad split or missing assets
+        self.client = BulletClient(connection_mode=pb.DIRECT)
+        self._closed = False
+        self.camera = Camera(self.config.camera)
+        self.robot: PandaRobot | None = None
+        self.objects: list[ObjectInfo] = []
+        self.object_ids: list[int] = []
+        self.table_id = -1
+        self.floor_id = -1
+        self._seed: int | None = None
+        self._noise_rng = np.random.default_rng(0)
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        """Disconnect the client; safe to call more than once."""
+        if not self._closed:
+            self._closed = True
+            try:
+                self.client.disconnect()
+            except Exception:  # noqa: BLE001 - already gone
+                pass
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001
+            pass
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise SimulationError("this World is closed")
+
+    @property
+    def table_height(self) -> float:
+        """World z of the table top, metres."""
+        return float(self.config.table_height)
+
+    @property
+    def seed(self) -> int | None:
+        """Seed of the current scene (None before the first reset)."""
+        return self._seed
+
+    # ------------------------------------------------------------------ scene
+    def _catalogue(self):
+        if self.config.num_objects == 0 and self.config.objects is None:
+            return []
+        from rtg.sim.objects import list_assets
+
+        assets = list_assets(self.config.object_split)
+        if self.config.objects is not None:
+            by_name = {a.name: a for a in assets}
+            missing = [n for n in self.config.objects if n not in by_name]
+            if missing:
+                raise AssetError(
+                    f"SimConfig.objects: unknown asset(s) {missing} in split {self.config.object_split!r} "
+                    f"(e.g. {sorted(by_name)[:3]})"
+                )
+        for a in assets:
+            if not a.urdf.exists():
+                raise AssetError(f"object asset {a.name!r}: URDF {a.urdf} does not exist")
+        return assets
+
+    def reset(self, seed: int) -> Observation:
+        """Build a new scene deterministically from ``seed`` and return its first observation.
+
+        Floor, table, the Panda at its home posture, and ``num_objects`` objects dropped without overlap in
+        the workspace and left to settle.
+        """
+        self._check_open()
+        if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+            raise ConfigError(f"World.reset: seed must be an int, found {seed!r}")
+        seed = int(seed)
+        self._seed = seed
+        rng = np.random.default_rng([seed, 0])
+        self._noise_rng = np.random.default_rng([seed, 1])
+        c, cfg = self.client, self.config
+        c.resetSimulation()
+        c.setGravity(0, 0, -9.81)
+        c.setTimeStep(cfg.time_step)
+        c.setPhysicsEngineParameter(
+            numSolverIterations=cfg.solver_iterations, deterministicOverlappingPairs=1, enableFileCaching=1
+        )
+        data = _pybullet_data()
+        self.floor_id = c.loadURDF(f"{data}/plane.urdf")
+        c.changeVisualShape(self.floor_id, -1, rgbaColor=FLOOR_RGBA)
+        self.table_id = self._make_box(
+            (TABLE_EXTENT[0], TABLE_EXTENT[1], cfg.table_height / 2),
+            (TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], cfg.table_height / 2),
+            TABLE_RGBA,
+        )
+        c.changeDynamics(self.table_id, -1, lateralFriction=0.8)
+        self.robot = None
+        if cfg.with_robot:
+            self._make_box((0.12, 0.12, cfg.table_height / 2), (-0.02, 0.0, cfg.table_height / 2), (0.2, 0.2, 0.22, 1))
+            self.robot = PandaRobot(c, f"{data}/franka_panda/panda.urdf", base_position=(0.0, 0.0, cfg.table_height))
+        self._place_objects(rng)
+        return self.capture()
+
+    def _make_box(self, half: Sequence[float], pos: Sequence[float], rgba: Sequence[float]) -> int:
+        c = self.client
+        col = c.createCollisionShape(c.GEOM_BOX, halfExtents=list(half))
+        vis = c.createVisualShape(c.GEOM_BOX, halfExtents=list(half), rgbaColor=list(rgba))
+        return c.createMultiBody(0.0, col, vis, list(pos))
+
+    def _choose_assets(self, rng: np.random.Generator):
+        cfg = self.config
+        if cfg.objects is not None:
+            by_name = {a.name: a for a in self._assets}
+            return [by_name[n] for n in cfg.objects]
+        if cfg.num_objects == 0:
+            return []
+        idx = rng.choice(len(self._assets), size=cfg.num_objects, replace=len(self._assets) < cfg.num_objects)
+        return [self._assets[i] for i in idx]
+
+    def _place_objects(self, rng: np.random.Generator) -> None:
+        from rtg.colors import COLOR_NAMES, PALETTE
+
+        c, cfg = self.client, self.config
+        assets = self._choose_assets(rng)
+        colors = [COLOR_NAMES[i % len(COLOR_NAMES)] for i in rng.permutation(max(len(COLOR_NAMES), len(assets)))]
+        self.objects, self.object_ids = [], []
+        x0, x1, y0, y1 = cfg.workspace
+        placed: list[tuple[float, float, float]] = []
+        bodies = []
+        for k, asset in enumerate(assets):
+            extent = np.asarray(getattr(asset, "extent", (0.07, 0.07, 0.07)), dtype=float)
+            radius = 0.5 * float(np.hypot(extent[0], extent[1]))
+            for _ in range(200):
+                x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+                if all(math.hypot(x - px, y - py) > radius + pr + cfg.min_separation for px, py, pr in placed):
+                    break
+            else:
+                raise SimulationError(
+                    f"cannot place {len(assets)} objects without overlap in workspace {cfg.workspace}"
+                )
+            placed.append((x, y, radius))
+            upright = asset.name.startswith("primitives/")
+            if upright:
+                yaw = rng.uniform(-math.pi, math.pi)
+                orn = c.getQuaternionFromEuler([0.0, 0.0, yaw])
+            else:
+                q = rng.standard_normal(4)
+                orn = tuple(q / np.linalg.norm(q))
+            z = cfg.table_height + 0.5 * float(np.linalg.norm(extent)) + 0.005
+            try:
+                body = c.loadURDF(str(asset.urdf), [x, y, z], orn, globalScaling=float(asset.scale))
+            except Exception as exc:  # pybullet.error
+                raise AssetError(f"cannot load object asset {asset.name!r} from {asset.urdf}: {exc}") from exc
+            rgb = PALETTE[colors[k]]
+            for link in range(-1, c.getNumJoints(body)):
+                c.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0])
+            c.changeDynamics(
+                body, -1, mass=float(asset.mass), lateralFriction=float(asset.friction),
+                spinningFriction=0.001, rollingFriction=0.0001,
+            )
+            bodies.append((asset, body, colors[k]))
+        self._settle([b for _, b, _ in bodies])
+        for k, (asset, body, color) in enumerate(bodies):
+            lo, hi = c.getAABB(body)
+            if lo[2] < cfg.table_height - 0.02:
+                raise SimulationError(f"object {asset.name!r} fell off the table while settling (seed {self._seed})")
+            self.objects.append(
+                ObjectInfo(
+                    id=k, name=asset.name, color=color, body_id=body, rgb=tuple(PALETTE[color]),
+                    scale=float(asset.scale), mass=float(asset.mass), friction=float(asset.friction),
+                    aabb_min=tuple(lo), aabb_max=tuple(hi),
+                )
+            )
+            self.object_ids.append(body)
+
+    def _settle(self, bodies: list[int]) -> None:
+        """Step until the objects rest (linear < 1 mm/s, angular < 0.01 rad/s) or the step budget runs out."""
+        c, cfg = self.client, self.config
+        for _ in range(cfg.settle_steps):
+            c.stepSimulation()
+        for _ in range(cfg.max_settle_steps - cfg.settle_steps):
+            moving = False
+            for b in bodies:
+                lin, ang = c.getBaseVelocity(b)
+                if np.linalg.norm(lin) > 1e-3 or np.linalg.norm(ang) > 1e-2:
+                    moving = True
+                    break
+            if not moving:
+                return
+            for _ in range(24):
+                c.stepSimulation()
+
+    # ------------------------------------------------------------------ sensing and stepping
+    def capture(self) -> Observation:
+        """Render the current state: RGB-D, object segmentation, camera model, and the object list."""
+        self._check_open()
+        frame = self.camera.render(self.client)
+        seg = np.full(frame.body.shape, -1, dtype=np.int32)
+        for info in self.objects:
+            seg[frame.body == info.body_id] = info.id
+        depth = self.camera.add_noise(frame.depth, self._noise_rng)
+        return Observation(
+            rgb=frame.rgb, depth=depth, seg=seg, K=self.camera.K.copy(), T_world_cam=self.camera.T_world_cam.copy(),
+            objects=list(self.objects), table_height=self.table_height,
+        )
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` steps of ``config.time_step``."""
+        self._check_open()
+        for _ in range(int(n)):
+            self.client.stepSimulation()
+
+    def object_pose(self, body_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Base position (3,) and quaternion (4,) of a body, world frame."""
+        p, q = self.client.getBasePositionAndOrientation(int(body_id))
+        return np.array(p), np.array(q)
+
+    def object_bottom(self, body_id: int) -> float:
+        """World z of the lowest point of a body's AABB, metres."""
+        return float(self.client.getAABB(int(body_id))[0][2])
+
+    def is_grasped(self, body_id: int, hold_steps: int = HOLD_STEPS) -> bool:
+        """The grasp check: hold for ``hold_steps`` steps, then the object must be ≥ 10 cm above the table
+        (its lowest point) and touch both fingers."""
+        self._check_open()
+        if self.robot is None:
+            raise SimulationError("World.is_grasped needs the robot (SimConfig.with_robot=True)")
+        self.step(hold_steps)
+        lifted = self.object_bottom(body_id) >= self.table_height + LIFT_HEIGHT
+        left, right = self.robot.finger_contacts(body_id)
+        return bool(lifted and left > 0 and right > 0)
+
+    def num_bodies(self) -> int:
+        """Number of bodies in the client (for leak checks)."""
+        return int(self.client.getNumBodies())
