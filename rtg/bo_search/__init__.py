@@ -7,6 +7,42 @@ See ``DESIGN.md``: ``GPUCB(bounds, budget=50).maximize(objective, rng=...)`` wit
 
 from __future__ import annotations
 
+from rtg.bo_search.acquisition import beta_from_slides, expected_improvement, srinivas_beta, ucb
+from rtg.bo_search.functions import BRANIN, HARTMANN3, TestFunction, hartmann3, neg_branin
 from rtg.bo_search.gp import GaussianProcess, GPConfig, as_bounds
+from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
+from rtg.bo_search.search import (
+    CEM,
+    GPUCB,
+    ExpectedImprovement,
+    RandomSearch,
+    Search,
+    SearchResult,
+    fit_gmm,
+    initial_design,
+)
 
-__all__ = ["GaussianProcess", "GPConfig", "as_bounds"]
+__all__ = [
+    "GaussianProcess",
+    "GPConfig",
+    "as_bounds",
+    "ucb",
+    "expected_improvement",
+    "srinivas_beta",
+    "beta_from_slides",
+    "InnerConfig",
+    "maximize_acquisition",
+    "Search",
+    "SearchResult",
+    "GPUCB",
+    "ExpectedImprovement",
+    "RandomSearch",
+    "CEM",
+    "fit_gmm",
+    "initial_design",
+    "TestFunction",
+    "BRANIN",
+    "HARTMANN3",
+    "neg_branin",
+    "hartmann3",
+]

@@ -102,7 +102,7 @@ class GPConfig:
     noise_bounds: tuple[float, float] = (1e-6, 0.5)
     lengthscale_prior: tuple[float, float] | None = (float(np.log(0.3)), 1.5)
     n_restarts: int = 2
-    max_iter: int = 60
+    max_iter: int = 40
     jitter_initial: float = 1e-10
     jitter_max: float = 1e-2
 
@@ -307,7 +307,11 @@ class GaussianProcess:
             glp[:d] = -z / s
         if not grad:
             return lml + lp
-        Kinv = scipy.linalg.cho_solve((L, True), np.eye(n), check_finite=False)
+        Kinv, info = scipy.linalg.lapack.dpotri(L, lower=1)  # K⁻¹ from the factor (lower triangle only)
+        if info != 0:
+            Kinv = scipy.linalg.cho_solve((L, True), np.eye(n), check_finite=False)
+        else:
+            Kinv = np.tril(Kinv) + np.tril(Kinv, -1).T
         W = np.outer(alpha, alpha) - Kinv  # dLML/dθ = ½ tr(W dK/dθ) = ½ Σ W ∘ dK
         g = np.empty_like(theta)
         WF = W * dk_fac
@@ -343,6 +347,7 @@ class GaussianProcess:
         K[np.diag_indices_from(K)] += self.noise_var_
         self._L, self.jitter_ = self._cholesky(K)
         self._alpha = scipy.linalg.cho_solve((self._L, True), self._yt, check_finite=False)
+        self._Linv = scipy.linalg.solve_triangular(self._L, np.eye(self._L.shape[0]), lower=True, check_finite=False)
         self._F = self._features(self._U, self.lengthscales_)  # cached training features for predictions
         self._Fn = np.sum(self._F * self._F, axis=1)
         self.lml_ = float(-0.5 * self._yt @ self._alpha - np.sum(np.log(np.diag(self._L)))
@@ -424,8 +429,8 @@ class GaussianProcess:
         r2 = np.maximum(np.sum(FA * FA, axis=1)[:, None] + self._Fn[None, :] - 2.0 * (FA @ self._F.T), 0.0)
         Ks = self.signal_var_ * self._profile(r2)  # (m, n)
         mu = Ks @ self._alpha
-        V = scipy.linalg.solve_triangular(self._L, Ks.T, lower=True, check_finite=False)  # (n, m)
-        var = self.signal_var_ - np.einsum("nm,nm->m", V, V)
+        V = Ks @ self._Linv.T  # (m, n) = (L⁻¹ Ksᵀ)ᵀ
+        var = self.signal_var_ - np.einsum("mn,mn->m", V, V)
         if include_noise:
             var = var + self.noise_var_
         return mu, np.sqrt(np.maximum(var, 0.0))

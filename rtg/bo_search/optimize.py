@@ -34,7 +34,7 @@ class InnerConfig:
         fd_step: central-difference step for the polish gradient (unit-cube units).
     """
 
-    direct_maxfun: int = 100
+    direct_maxfun: int = 50
     direct_len_tol: float = 1e-3
     n_random: int = 256
     n_polish: int = 3

@@ -60,6 +60,8 @@ class DiscoveryConfig:
         max_height_m: ... and below this height (drops the robot arm reaching in from above), metres.
         min_area_px: regions (and final masks) smaller than this many pixels are dropped.
         open_radius_px: radius of the morphological opening of the seed mask, pixels (0 = none).
+        hole_bridge_px: depth holes that a closing of this radius (pixels) fills join the seed mask, so that
+            a band without depth does not cut an object in two (0 = off).
         depth_jump_m: an occluding contour is a depth step larger than
             ``max(depth_jump_m, depth_jump_rel * z)`` between 4-neighbours, metres.
         depth_jump_rel: relative part of the step threshold (per metre of depth).
@@ -81,7 +83,8 @@ class DiscoveryConfig:
             ``table_background_gap_px`` from the region are sure background (None: leave them probable).
         table_background_gap_px: see ``table_background_m``.
         grabcut_max_side: the ROI is downsampled so that its larger side is at most this many pixels.
-        normal_image_height_m: height that maps to 255 in the depth-only GrabCut image, metres.
+        normal_image_height_m: height that maps to 255 in the depth-only GrabCut image (the channel is
+            255 · sqrt(h / normal_image_height_m)), metres.
     """
 
     seed: int = 0
@@ -93,6 +96,7 @@ class DiscoveryConfig:
     max_height_m: float = 0.35
     min_area_px: int = 60
     open_radius_px: int = 1
+    hole_bridge_px: int = 4
     depth_jump_m: float = 0.015
     depth_jump_rel: float = 0.02
     split_by_color: bool = True
@@ -129,6 +133,7 @@ class DiscoveryConfig:
             "ransac_samples": 50,
             "min_area_px": 1,
             "open_radius_px": 0,
+            "hole_bridge_px": 0,
             "max_color_splits": 0,
             "grabcut_iterations": 1,
             "margin_px": 1,
@@ -314,7 +319,9 @@ class GrabCutDiscovery:
         return self._run(rgb, depth, K, gen)
 
     # ------------------------------------------------------------------ steps
-    def _run(self, rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray, rng: np.random.Generator) -> DiscoveryResult:
+    def _run(
+        self, rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray, rng: np.random.Generator
+    ) -> DiscoveryResult:
         cfg = self.config
         valid = valid_mask(depth, cfg.max_depth_m)
         n_valid = int(valid.sum())
@@ -337,6 +344,9 @@ class GrabCutDiscovery:
         height = plane.height(points).astype(np.float32)
         with np.errstate(invalid="ignore"):
             seed = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
+        if cfg.hole_bridge_px > 0:  # holes (no depth) inside or at the edge of a region join it
+            closed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_CLOSE, _disk(cfg.hole_bridge_px)).astype(bool)
+            seed |= closed & ~valid
         if cfg.open_radius_px > 0:
             seed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.open_radius_px)).astype(bool)
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB) if (rgb is not None and cfg.split_by_color) else None
@@ -345,7 +355,14 @@ class GrabCutDiscovery:
         if n_regions == 0:
             return DiscoveryResult([], plane, labels, height)
         if cfg.refine:
-            image = rgb if rgb is not None else self._geometry_image(points, height)
+            if rgb is not None:
+                image = rgb
+            else:  # holes take the depth of the nearest valid pixel, so they look like their surroundings
+                filled = points
+                if not valid.all():
+                    _, (ri, ci) = ndimage.distance_transform_edt(~valid, return_indices=True)
+                    filled = backproject(depth[ri, ci], K)
+                image = self._geometry_image(filled, plane.height(filled).astype(np.float32))
             masks, scores = self._refine_all(image, labels, height, valid, rng)
         else:
             masks = [labels == i for i in range(1, n_regions + 1)]
@@ -380,6 +397,8 @@ class GrabCutDiscovery:
                 else:
                     pieces.append(p)
             for p in pieces:
+                # a closed rim (mug, glass, bowl) encloses a low inner bottom: it belongs to the object
+                p = ndimage.binary_fill_holes(p) & (out[sl] == 0)
                 out[sl][p] = nxt
                 nxt += 1
         return out
@@ -450,8 +469,8 @@ class GrabCutDiscovery:
         img = np.empty(height.shape + (3,), dtype=np.uint8)
         img[..., 0] = np.clip((n[..., 0] + 1.0) * 127.5, 0, 255).astype(np.uint8)
         img[..., 1] = np.clip((n[..., 1] + 1.0) * 127.5, 0, 255).astype(np.uint8)
-        h = np.nan_to_num(height, nan=0.0) / self.config.normal_image_height_m
-        img[..., 2] = np.clip(h * 255.0, 0, 255).astype(np.uint8)
+        h = np.clip(np.nan_to_num(height, nan=0.0) / self.config.normal_image_height_m, 0.0, 1.0)
+        img[..., 2] = (np.sqrt(h) * 255.0).astype(np.uint8)  # sqrt: a few mm above the table stand out
         return img
 
     def _refine_all(
@@ -565,13 +584,16 @@ class GrabCutDiscovery:
         plane: Plane,
     ) -> Detection:
         cfg = self.config
-        vs, us = np.nonzero(mask)
+        bbox = _bbox(mask)
+        x0, y0, x1, y1 = bbox
+        sl = (slice(y0, y1), slice(x0, x1))
+        mask_c = mask[sl]
+        vs, us = np.nonzero(mask_c)
         area = int(len(us))
-        bbox = (int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1)
-        mv = mask & valid
+        mv = mask_c & valid[sl]
         valid_frac = float(mv.sum()) / area
-        pts = points[mv].astype(np.float64)
-        hts = height[mv].astype(np.float64)
+        pts = points[sl][mv].astype(np.float64)
+        hts = height[sl][mv].astype(np.float64)
         if len(pts):
             centroid = np.median(pts, axis=0)
             z = pts[:, 2]
@@ -600,17 +622,16 @@ class GrabCutDiscovery:
         mean_rgb = None
         color = None
         if rgb is not None:
-            inner = cv2.erode(mask.astype(np.uint8), _disk(2)).astype(bool)
-            if inner.sum() < 10:
-                inner = mask
-            px = rgb[inner]
+            inner = cv2.erode(mask_c.astype(np.uint8), _disk(2), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+            inner = inner.astype(bool) if inner.sum() >= 10 else mask_c
+            px = rgb[sl][inner]
             mean_rgb = px.mean(axis=0) / 255.0
             color = dominant_color_name(px)
         return Detection(
             mask=mask,
             bbox=bbox,
             score=float(score) * valid_frac,
-            centroid_px=(float(us.mean()), float(vs.mean())),
+            centroid_px=(float(us.mean()) + x0, float(vs.mean()) + y0),
             centroid_cam=centroid,
             mean_rgb=mean_rgb,
             color=color,

@@ -105,21 +105,42 @@ def extract_crops(
             f"grasps[{i}]: centre (u={u[i]:.2f}, v={v[i]:.2f}) outside the {W}x{H} image "
             f"(expected u in [0, {W - 1}], v in [0, {H - 1}]); {int(outside.sum())} grasp(s) outside"
         )
-    img = np.ascontiguousarray(fill_depth_holes(depth))
+    # Pad once by replication so that every sample of every rotated window lies inside the padded image:
+    # OpenCV's constant-border warp is several times faster than its replicate-border warp and, on the
+    # padded image, gives the same values.
+    pad = int(np.ceil((crop_size - 1) / 2.0 * np.sqrt(2.0))) + 2
+    img = cv2.copyMakeBorder(np.ascontiguousarray(fill_depth_holes(depth)), pad, pad, pad, pad, cv2.BORDER_REPLICATE)
+    u, v = u + pad, v + pad
     n = len(grasps)
-    full = np.empty((n, crop_size, crop_size), dtype=np.float32)
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-    for i in range(n):
-        M = crop_affine(u[i], v[i], grasps[i, 3], crop_size)
-        cv2.warpAffine(
-            img, M, (crop_size, crop_size), dst=full[i], flags=flags, borderMode=cv2.BORDER_REPLICATE
-        )
-    if out_size == crop_size:
-        out = full
-    elif crop_size % out_size == 0:
-        f = crop_size // out_size
-        out = full.reshape(n, out_size, f, out_size, f).mean(axis=(2, 4), dtype=np.float64).astype(np.float32)
-    else:
-        out = np.stack([cv2.resize(c, (out_size, out_size), interpolation=cv2.INTER_AREA) for c in full])
-        out = out.reshape(n, out_size, out_size)
+    # All affine maps at once (same as crop_affine, vectorised): (N, 2, 3).
+    cos, sin = np.cos(grasps[:, 3]), np.sin(grasps[:, 3])
+    half = (crop_size - 1) / 2.0
+    M = np.empty((n, 2, 3))
+    M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1] = cos, -sin, sin, cos
+    M[:, 0, 2] = u - half * (cos - sin)
+    M[:, 1, 2] = v - half * (sin + cos)
+    size = (crop_size, crop_size)
+    out = np.empty((n, out_size, out_size), dtype=np.float32)
+    # Full-resolution windows in blocks that stay in cache (one (N, 96, 96) buffer would cost page faults).
+    block = 256
+    full = np.empty((min(n, block), crop_size, crop_size), dtype=np.float32)
+    f = crop_size // out_size
+    for start in range(0, n, block):
+        stop = min(n, start + block)
+        for i in range(start, stop):
+            cv2.warpAffine(img, M[i], size, dst=full[i - start], flags=flags, borderMode=cv2.BORDER_CONSTANT)
+        win = full[: stop - start]
+        if out_size == crop_size:
+            out[start:stop] = win
+        elif crop_size % out_size == 0:  # exact area averaging over f x f blocks
+            acc = out[start:stop]
+            acc[...] = 0.0
+            for a in range(f):
+                for b in range(f):
+                    acc += win[:, a::f, b::f]
+            acc *= np.float32(1.0 / (f * f))
+        else:
+            for i in range(stop - start):
+                out[start + i] = cv2.resize(win[i], (out_size, out_size), interpolation=cv2.INTER_AREA)
     return out[..., None]

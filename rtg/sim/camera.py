@@ -1,8 +1,11 @@
 """A pinhole RGB-D camera rendered by PyBullet, with OpenCV intrinsics and metric depth.
 
 Frames: the camera frame is OpenCV's (x right, y down, z forward along the optical axis); ``T_world_cam``
-maps camera coordinates to world coordinates. Pixel (u, v) = (column, row) has its centre at integer
-coordinates, so the principal point of a W×H image is ((W − 1)/2, (H − 1)/2).
+maps camera coordinates to world coordinates. Pixel (u, v) = (column, row) is the sample at integer
+coordinates. PyBullet's TinyRenderer samples the image at integer window coordinates of the OpenGL viewport
+(not at pixel centres) and flips rows, so the principal point of a W×H image is (W/2, H/2 − 1); this was
+measured against ray casts through the pixels (``tests/sim/test_world.py``), a half-pixel error in either
+axis doubles the depth error on sloped surfaces.
 """
 
 from __future__ import annotations
@@ -19,9 +22,9 @@ __all__ = ["Camera", "Frame", "camera_pose", "intrinsics"]
 
 
 def intrinsics(cfg: CameraConfig) -> np.ndarray:
-    """(3, 3) float64 intrinsics K of the configured camera (fx = fy, pixel-centre convention)."""
+    """(3, 3) float64 intrinsics K of the configured camera (fx = fy; principal point (W/2, H/2 − 1), see above)."""
     return np.array(
-        [[cfg.fy, 0.0, (cfg.width - 1) / 2.0], [0.0, cfg.fy, (cfg.height - 1) / 2.0], [0.0, 0.0, 1.0]],
+        [[cfg.fy, 0.0, cfg.width / 2.0], [0.0, cfg.fy, cfg.height / 2.0 - 1.0], [0.0, 0.0, 1.0]],
         dtype=np.float64,
     )
 

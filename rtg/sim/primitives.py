@@ -47,6 +47,7 @@ __all__ = [
     "Mesh",
     "PrimitiveSpec",
     "build_primitive",
+    "default_primitives_dir",
     "generate_primitives",
     "mass_properties",
     "primitive_dir",
@@ -253,7 +254,7 @@ def _tube_rings(n_seg: int, n_sides: int) -> list[np.ndarray]:
     """Cross-section rings of the mug handle: (n_seg + 1) arrays (n_sides, 3) along a half circle."""
     cx = MUG_RADIUS - 0.5 * MUG_WALL
     phi = np.linspace(-0.5 * np.pi, 0.5 * np.pi, n_seg + 1)
-    psi = 2.0 * np.pi * (np.arange(n_sides) + 0.5) / n_sides
+    psi = 2.0 * np.pi * np.arange(n_sides) / n_sides  # a vertex points away from the arc centre
     rings = []
     for f in phi:
         centre = np.array([cx + MUG_HANDLE_ARC_RADIUS * np.cos(f), 0.0, MUG_HANDLE_ARC_RADIUS * np.sin(f)])
@@ -388,9 +389,11 @@ def build_primitive(name: str) -> PrimitiveSpec:
         pieces = [CollisionPiece("mesh", np.concatenate([np.column_stack([inner, np.full(5, z)]) for z in (-h2, h2)]))]
         for k in range(5):
             tri = np.array([poly[(2 * k - 1) % 10], poly[2 * k], poly[2 * k + 1]])
-            pieces.append(CollisionPiece("mesh", np.concatenate([np.column_stack([tri, np.full(3, z)]) for z in (-h2, h2)])))
-        extent = np.array([STAR_OUTER_RADIUS * (1 + np.cos(np.pi / 5)), 2 * STAR_OUTER_RADIUS * np.sin(2 * np.pi / 5),
-                           STAR_HEIGHT])
+            prism = np.concatenate([np.column_stack([tri, np.full(3, z)]) for z in (-h2, h2)])
+            pieces.append(CollisionPiece("mesh", prism))
+        extent = np.array(
+            [STAR_OUTER_RADIUS * (1 + np.cos(np.pi / 5)), 2 * STAR_OUTER_RADIUS * np.sin(2 * np.pi / 5), STAR_HEIGHT]
+        )
     return PrimitiveSpec(name=name, visual=visual, pieces=pieces, mass=mass, extent=extent)
 
 

@@ -20,7 +20,7 @@ class ObjectInfo:
     Attributes:
         id: index of the object in the scene (0 … num_objects−1); the value ``Observation.seg`` uses.
         name: asset name, e.g. ``"random_urdfs/120"`` or ``"primitives/mug"``.
-        color: colour name (one of :data:`rtg.sim.colors.COLOR_NAMES`), what ``Query(color=…)`` matches.
+        color: colour name (one of :data:`rtg.colors.COLOR_NAMES`), what ``Query(color=…)`` matches.
         body_id: PyBullet body unique id in the owning world's client.
         rgb: (3,) float, the object's colour in [0, 1].
         scale: mesh scale factor applied to the asset.

@@ -32,6 +32,31 @@ LIFT_HEIGHT = 0.10
 HOLD_STEPS = 480
 
 
+_HULLS: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _hull_mesh(asset) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull of an asset's collision vertices at its scale: vertices (V, 3) m and outward triangles (F, 3)."""
+    key = f"{asset.name}@{asset.scale}"
+    if key not in _HULLS:
+        from scipy.spatial import ConvexHull
+
+        from rtg.sim.objects import asset_vertices
+
+        V = np.asarray(asset_vertices(asset), dtype=np.float64)
+        hull = ConvexHull(V)
+        tri = hull.simplices.copy()
+        centre = V[hull.vertices].mean(axis=0)
+        n = np.cross(V[tri[:, 1]] - V[tri[:, 0]], V[tri[:, 2]] - V[tri[:, 0]])
+        flip = np.einsum("ij,ij->i", n, V[tri[:, 0]] - centre) < 0
+        tri[flip] = tri[flip][:, ::-1]
+        used = np.unique(tri)
+        remap = np.full(len(V), -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        _HULLS[key] = (V[used], remap[tri])
+    return _HULLS[key]
+
+
 def _pybullet_data() -> str:
     import pybullet_data
 
@@ -68,6 +93,7 @@ class World:
         self.table_id = -1
         self.floor_id = -1
         self._seed: int | None = None
+        self._asset_of: dict = {}
         self._noise_rng = np.random.default_rng(0)
 
     # ------------------------------------------------------------------ lifecycle
@@ -159,6 +185,7 @@ class World:
         if cfg.with_robot:
             self._make_box((0.12, 0.12, cfg.table_height / 2), (-0.02, 0.0, cfg.table_height / 2), (0.2, 0.2, 0.22, 1))
             self.robot = PandaRobot(c, f"{data}/franka_panda/panda.urdf", base_position=(0.0, 0.0, cfg.table_height))
+        self._asset_of = {}
         self._place_objects(rng)
         return self.capture()
 
@@ -208,10 +235,7 @@ class World:
                 q = rng.standard_normal(4)
                 orn = tuple(q / np.linalg.norm(q))
             z = cfg.table_height + 0.5 * float(np.linalg.norm(extent)) + 0.005
-            try:
-                body = c.loadURDF(str(asset.urdf), [x, y, z], orn, globalScaling=float(asset.scale))
-            except Exception as exc:  # pybullet.error
-                raise AssetError(f"cannot load object asset {asset.name!r} from {asset.urdf}: {exc}") from exc
+            body = self._load_object(asset, [x, y, z], orn)
             rgb = PALETTE[colors[k]]
             for link in range(-1, c.getNumJoints(body)):
                 c.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0])
@@ -221,18 +245,40 @@ class World:
             )
             bodies.append((asset, body, colors[k]))
         self._settle([b for _, b, _ in bodies])
+        self._asset_of = {body: asset for asset, body, _ in bodies}
         for k, (asset, body, color) in enumerate(bodies):
-            lo, hi = c.getAABB(body)
+            lo, hi = self.object_aabb(body)
             if lo[2] < cfg.table_height - 0.02:
                 raise SimulationError(f"object {asset.name!r} fell off the table while settling (seed {self._seed})")
             self.objects.append(
                 ObjectInfo(
                     id=k, name=asset.name, color=color, body_id=body, rgb=tuple(PALETTE[color]),
                     scale=float(asset.scale), mass=float(asset.mass), friction=float(asset.friction),
-                    aabb_min=tuple(lo), aabb_max=tuple(hi),
+                    aabb_min=tuple(float(x) for x in lo), aabb_max=tuple(float(x) for x in hi),
                 )
             )
             self.object_ids.append(body)
+
+    def _load_object(self, asset, position: Sequence[float], orientation: Sequence[float]) -> int:
+        """Load one asset; random_urdfs blobs become their convex hull for both collision and rendering.
+
+        PyBullet collides a dynamic body's mesh as its convex hull but renders the concave visual mesh, so
+        the camera would see surfaces the physics (and every ray cast) does not have. Building the body from
+        the hull's vertices for both makes what the camera sees exactly what the fingers touch. The seed
+        paper's primitives keep their URDFs, whose compound collision already follows the visual surface.
+        """
+        c = self.client
+        try:
+            if asset.name.startswith("primitives/"):
+                return c.loadURDF(str(asset.urdf), list(position), list(orientation), globalScaling=float(asset.scale))
+            verts, tris = _hull_mesh(asset)
+            col = c.createCollisionShape(c.GEOM_MESH, vertices=verts.tolist())
+            vis = c.createVisualShape(c.GEOM_MESH, vertices=verts.tolist(), indices=tris.ravel().tolist())
+            body = c.createMultiBody(float(asset.mass), col, vis, list(position), list(orientation))
+            c.changeDynamics(body, -1, collisionMargin=1e-4)
+            return body
+        except Exception as exc:  # pybullet.error
+            raise AssetError(f"cannot load object asset {asset.name!r} from {asset.urdf}: {exc}") from exc
 
     def _settle(self, bodies: list[int]) -> None:
         """Step until the objects rest (linear < 1 mm/s, angular < 0.01 rad/s) or the step budget runs out."""
@@ -276,9 +322,23 @@ class World:
         p, q = self.client.getBasePositionAndOrientation(int(body_id))
         return np.array(p), np.array(q)
 
+    def object_aabb(self, body_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Tight world AABB (lo (3,), hi (3,)) of a scene object from its mesh vertices, metres.
+
+        PyBullet's ``getAABB`` of a rotated compound body can be centimetres too large, so objects placed by
+        :meth:`reset` use :func:`rtg.sim.objects.world_aabb`; other bodies fall back to ``getAABB``.
+        """
+        asset = self._asset_of.get(int(body_id))
+        if asset is None:
+            lo, hi = self.client.getAABB(int(body_id))
+            return np.array(lo), np.array(hi)
+        from rtg.sim.objects import world_aabb
+
+        return world_aabb(self.client, int(body_id), asset)
+
     def object_bottom(self, body_id: int) -> float:
-        """World z of the lowest point of a body's AABB, metres."""
-        return float(self.client.getAABB(int(body_id))[0][2])
+        """World z of the lowest point of a body, metres (tight for scene objects, see :meth:`object_aabb`)."""
+        return float(self.object_aabb(body_id)[0][2])
 
     def is_grasped(self, body_id: int, hold_steps: int = HOLD_STEPS) -> bool:
         """The grasp check: hold for ``hold_steps`` steps, then the object must be ≥ 10 cm above the table

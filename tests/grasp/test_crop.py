@@ -12,8 +12,8 @@ from rtg.grasp.crop import extract_crops, fill_depth_holes
 H, W = 480, 640
 
 
-def _bar_image(u: float, v: float, theta: float, half_width: float = 3.0, half_length: float = 40.0) -> np.ndarray:
-    """Table at 0.70 m with a 6 px wide bar at 0.65 m through (u, v) along image angle theta."""
+def _bar_image(u: float, v: float, theta: float, half_width: float = 5.0, half_length: float = 40.0) -> np.ndarray:
+    """Table at 0.70 m with a 10 px wide bar at 0.65 m through (u, v) along image angle theta."""
     vv, uu = np.mgrid[0:H, 0:W].astype(np.float64)
     du, dv = uu - u, vv - v
     along = du * np.cos(theta) + dv * np.sin(theta)
@@ -129,3 +129,14 @@ def test_holes_are_filled_with_nearest_valid_depth() -> None:
     np.testing.assert_allclose(extract_crops(holes, g), extract_crops(depth, g), atol=0)
     with pytest.raises(InputError):
         fill_depth_holes(np.full((4, 4), np.nan))
+
+
+def test_many_grasps_match_one_at_a_time() -> None:
+    # More grasps than one internal block (256): every crop equals the crop computed alone.
+    depth = _smooth_image(6)
+    rng = np.random.default_rng(7)
+    n = 600
+    g = np.column_stack([rng.uniform(0, 639, n), rng.uniform(0, 479, n), np.full(n, 0.7), rng.uniform(-2, 2, n)])
+    batch = extract_crops(depth, g)
+    for i in range(0, n, 37):
+        np.testing.assert_array_equal(batch[i], extract_crops(depth, g[i])[0])

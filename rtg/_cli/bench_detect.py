@@ -1,0 +1,54 @@
+"""``rtg bench detect``: object discovery on seeded World scenes, GrabCut against depth seeding alone.
+
+JSON keys (``--json PATH``): ``config``; ``results`` with one entry per variant (``grabcut``: the detector;
+``depth_seed``: depth seeding without GrabCut; ``grabcut_depth_only``: no colour image), each holding
+``preferred_discovery_rate`` (the queried object's selected detection has IoU >= 0.5), ``preferred_by_kind``,
+``mean_iou`` (Hungarian-matched objects), ``mean_gt_iou`` (every visible object, missed = 0),
+``object_recall_at_iou``, ``overlap_precision``/``overlap_recall``/``overlap_f``/``overlap_f_at_75`` and
+``boundary_f`` (OSD/OCID protocol), ``false_positives``, ``ms_per_image`` and ``ms_per_object`` (process CPU
+time of ``discover``, one OpenCV thread), ``wall_ms_per_image``, counts and the first failures;
+``grabcut_gain_mean_iou`` / ``grabcut_gain_mean_gt_iou`` (grabcut minus depth_seed); ``skipped_seeds``
+(scene seeds the World could not build); ``scenes`` (seed, objects, colours of each scene).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from rtg._cli._common import add_json_argument, write_json
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenes", type=int, default=100, help="number of scenes (default 100)")
+    parser.add_argument("--split", default="test", choices=("train", "test", "primitives"), help="object split")
+    parser.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    parser.add_argument("--min-objects", type=int, default=1, help="fewest objects per scene (default 1)")
+    parser.add_argument("--max-objects", type=int, default=6, help="most objects per scene (default 6)")
+    parser.add_argument("--no-depth-only", action="store_true", help="skip the depth-only (no rgb) variant")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_json_argument(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rtg.detect.benchmark import DetectBenchConfig, run_detect_benchmark
+
+    cfg = DetectBenchConfig(
+        scenes=args.scenes,
+        split=args.split,
+        seed=args.seed,
+        min_objects=args.min_objects,
+        max_objects=args.max_objects,
+        depth_only=not args.no_depth_only,
+    )
+    report = run_detect_benchmark(cfg, progress=not args.no_progress)
+    keys = ("preferred_discovery_rate", "mean_iou", "mean_gt_iou", "overlap_f", "boundary_f", "ms_per_image",
+            "ms_per_object", "n_images", "n_objects")
+    summary = {v: {k: r[k] for k in keys} for v, r in report["results"].items()}
+    summary["grabcut_gain_mean_iou"] = report["grabcut_gain_mean_iou"]
+    print(json.dumps(summary, indent=2))
+    if args.json:
+        write_json(report, args.json)
+    return 0

@@ -1,0 +1,409 @@
+"""The seed paper's grasp-search benchmark: trials to come within 20 / 10 / 5 % of the optimum.
+
+Problem (after "Towards Bayesian Grasp Optimization with Wrench Space Analysis", seed 000): one primitive
+stands alone in a PyBullet world (fixed base, object frame = the URDF frame: origin on the object's axis at
+half its height, z up). The Panda's parallel jaw approaches from above (TCP +z = world −z), opens to 8 cm,
+closes along its jaw axis until the pads touch (ray casts, :func:`rtg.grasp.contacts.find_contacts_batch`),
+and the quality is the Ferrari–Canny ε of the two soft-finger contacts (:func:`rtg.grasp.quality.ferrari_canny`,
+μ = 0.5, torques scaled by 1 / the object's characteristic length). A grasp whose open hand intersects the
+object (:func:`rtg.grasp.contacts.gripper_collides`) or whose jaws miss scores 0: the plateau is kept.
+
+* 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
+  object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
+* 4-D: ``(x, y, δ, θ)``: δ ∈ [0.005, min(0.05, height)] m below the top (Dex-Net's gripper depths), θ the
+  jaw-axis angle about the vertical in [−π/2, π/2), periodic with period π.
+
+The global optimum y* of each problem is the maximum over a dense grid (computed once per run and object),
+raised to the best value any search found if that is higher (reported as ``optimum_source``). A method
+reaches level p % at the first trial with ``best_so_far ≥ (1 − p/100) · y*``; a run that never does counts as
+``budget + 1``. Evaluations are exact; identical points are served from a cache.
+
+The quality is behind the :class:`GraspQualityProblem` interface (``bounds``, ``periodic``, ``__call__``) so
+that another simulator or metric can be swapped in.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
+from rtg.errors import ConfigError
+
+__all__ = [
+    "PRIMITIVES",
+    "BENCH_METHODS",
+    "BenchConfig",
+    "GraspQualityProblem",
+    "PrimitiveGraspProblem",
+    "dense_grid_optimum",
+    "measure_overhead",
+    "run_benchmark",
+    "PAPER_TARGETS",
+]
+
+PRIMITIVES = ("sphere", "glass", "cylinder", "mug", "cuboid", "star_prism")
+LEVELS = ("20", "10", "5")
+PAPER_TARGETS: dict[str, tuple[int, int, int]] = {
+    "sphere": (14, 14, 14), "glass": (19, 19, 31), "cylinder": (20, 20, 39), "mug": (1, 55, 55),
+    "cuboid": (59, 59, 59), "star_prism": (31, 105, 105),
+}
+"""The seed paper's table: trials to come within 20 / 10 / 5 % of the optimum (EI + DIRECT, 2-D)."""
+
+BENCH_METHODS: dict[str, Callable[..., Search]] = {
+    "ucb": GPUCB,
+    "ei": ExpectedImprovement,
+    "random": RandomSearch,
+    "cem": CEM,
+}
+
+
+class GraspQualityProblem(Protocol):
+    """A benchmark objective: batched quality over a box (the interface the benchmark depends on)."""
+
+    bounds: np.ndarray  # (d, 2)
+    periodic: dict[int, float]  # {dim: period}
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:  # (n, d) -> (n,)
+        ...
+
+
+class PrimitiveGraspProblem:
+    """Top-down parallel-jaw grasp quality (Ferrari–Canny ε) on one primitive (see the module docstring).
+
+    Args:
+        name: primitive name (:data:`PRIMITIVES`).
+        dims: 2 or 4.
+        mu: friction coefficient.
+        client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
+    """
+
+    def __init__(self, name: str, dims: int, *, mu: float = 0.5, client: Any = None) -> None:
+        if name not in PRIMITIVES:
+            raise ConfigError(f"object: expected one of {PRIMITIVES}, found {name!r}")
+        if dims not in (2, 4):
+            raise ConfigError(f"dims: expected 2 or 4, found {dims!r}")
+        import pybullet
+        from pybullet_utils import bullet_client
+
+        from rtg.grasp.contacts import find_contacts_batch, gripper_collides
+        from rtg.grasp.quality import characteristic_length, ferrari_canny
+        from rtg.grasp.types import GripperPose
+        from rtg.sim.primitives import primitive_urdf
+
+        self._find, self._collides, self._fc, self._Pose = find_contacts_batch, gripper_collides, ferrari_canny, \
+            GripperPose
+        self._own = client is None
+        self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT) if client is None else client
+        self.body = self.client.loadURDF(str(primitive_urdf(name)), basePosition=[0, 0, 0], useFixedBase=True)
+        lo, hi = (np.asarray(a, dtype=np.float64) for a in self.client.getAABB(self.body))
+        self.name, self.dims, self.mu = name, dims, float(mu)
+        self.torque_scale = 1.0 / characteristic_length(self.client, self.body)
+        self.top = float(hi[2])
+        self.height = float(hi[2] - lo[2])
+        xy = np.column_stack([lo[:2] - 0.01, hi[:2] + 0.01])
+        if dims == 2:
+            self.bounds = xy
+            self.periodic: dict[int, float] = {}
+        else:
+            self.bounds = np.vstack([xy, [0.005, min(0.05, self.height)], [-np.pi / 2, np.pi / 2]])
+            self.periodic = {3: np.pi}
+        self._cache: dict[bytes, float] = {}
+        self.n_calls = 0
+
+    def close(self) -> None:
+        """Disconnect the owned client (safe twice)."""
+        if self._own and self.client is not None:
+            try:
+                self.client.disconnect()
+            except Exception:  # noqa: BLE001 - already disconnected
+                pass
+            self.client = None
+
+    def poses(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """TCP rotations (n, 3, 3) and positions (n, 3), world = object frame, for parameters X (n, d)."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        n = X.shape[0]
+        if self.dims == 2:
+            z = np.full(n, max(self.top - 0.03, 0.0))
+            th = np.zeros(n)
+        else:
+            z = self.top - X[:, 2]
+            th = X[:, 3]
+        c, s = np.cos(th), np.sin(th)
+        # top-down: TCP z = −world z; jaw (TCP y) = (−sin θ, cos θ, 0)·(−1) as quaternion (1,0,0,0) rotated by θ
+        R = np.zeros((n, 3, 3))
+        R[:, 0, 0], R[:, 1, 0] = c, s  # TCP x
+        R[:, 0, 1], R[:, 1, 1] = s, -c  # TCP y (jaw axis)
+        R[:, 2, 2] = -1.0  # TCP z (approach, down)
+        return R, np.column_stack([X[:, 0], X[:, 1], z])
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        R, P = self.poses(X)
+        contacts = self._find(self.client, self.body, R, P)
+        out = np.zeros(X.shape[0])
+        from scipy.spatial.transform import Rotation
+
+        for i, con in enumerate(contacts):
+            if con is None:
+                continue
+            eps = self._fc(con, self.mu, torque_scale=self.torque_scale)
+            if eps > 0:
+                pose = self._Pose(position=P[i], quaternion=Rotation.from_matrix(R[i]).as_quat(), frame="world",
+                                  width=0.08)
+                if self._collides(self.client, pose, [self.body]):
+                    eps = 0.0
+            out[i] = eps
+        return out
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        keys = [x.tobytes() for x in X]
+        todo = [i for i, k in enumerate(keys) if k not in self._cache]
+        if todo:
+            vals = self._evaluate(X[todo])
+            self.n_calls += len(todo)
+            for i, v in zip(todo, vals):
+                self._cache[keys[i]] = float(v)
+        return np.array([self._cache[k] for k in keys])
+
+
+def dense_grid_optimum(problem: GraspQualityProblem, shape: Sequence[int], chunk: int = 4096
+                       ) -> tuple[np.ndarray, float, int]:
+    """Maximum of the problem over a full grid (cell centres for periodic dims, end points otherwise).
+
+    Returns:
+        (x* (d,), y*, number of grid points).
+    """
+    b = np.asarray(problem.bounds)
+    axes = []
+    for i, m in enumerate(shape):
+        if i in problem.periodic:
+            axes.append(b[i, 0] + (np.arange(m) + 0.5) * (b[i, 1] - b[i, 0]) / m)
+        else:
+            axes.append(np.linspace(b[i, 0], b[i, 1], m))
+    G = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(shape))
+    best_y, best_x = -np.inf, G[0]
+    for s in range(0, len(G), chunk):
+        y = problem(G[s : s + chunk])
+        j = int(np.argmax(y))
+        if y[j] > best_y:
+            best_y, best_x = float(y[j]), G[s + j]
+    return best_x, best_y, len(G)
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Settings of :func:`run_benchmark` (the ``rtg bench bo`` options).
+
+    Attributes:
+        objects: primitives to run.
+        methods: search methods (keys of :data:`BENCH_METHODS`).
+        repeats: seeds per object and method (≥ 20 for the reported figures).
+        budget: trials per search.
+        dims: problem dimensions, "2" and/or "4".
+        grid_2d: grid points per axis for the 2-D optimum.
+        grid_4d: grid shape (x, y, δ, θ) for the 4-D optimum.
+        seed: base seed; run r of every method uses ``np.random.default_rng([seed, r])``.
+        n_init: initial design of the GP methods (the paper starts from one random trial).
+        mu: friction coefficient.
+    """
+
+    objects: tuple[str, ...] = PRIMITIVES
+    methods: tuple[str, ...] = ("ucb", "ei", "random", "cem")
+    repeats: int = 20
+    budget: int = 60
+    dims: tuple[str, ...] = ("2",)
+    grid_2d: int = 61
+    grid_4d: tuple[int, int, int, int] = (25, 25, 4, 12)
+    seed: int = 0
+    n_init: int = 3
+    mu: float = 0.5
+    method_kwargs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for o in self.objects:
+            if o not in PRIMITIVES:
+                raise ConfigError(f"BenchConfig.objects: expected names from {PRIMITIVES}, found {o!r}")
+        for m in self.methods:
+            if m not in BENCH_METHODS:
+                raise ConfigError(f"BenchConfig.methods: expected names from {sorted(BENCH_METHODS)}, found {m!r}")
+        for d in self.dims:
+            if d not in ("2", "4"):
+                raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
+        if self.repeats < 1 or self.budget < max(2, self.n_init) or self.grid_2d < 2:
+            raise ConfigError(f"BenchConfig: repeats >= 1, budget >= max(2, n_init), grid_2d >= 2 expected, found "
+                              f"{self.repeats}, {self.budget}, {self.grid_2d}")
+
+
+def _make(method: str, problem: GraspQualityProblem, cfg: BenchConfig) -> Search:
+    kw: dict = {"periodic": problem.periodic or None}
+    if method in ("ucb", "ei"):
+        kw["n_init"] = cfg.n_init
+    kw.update(cfg.method_kwargs.get(method, {}))
+    return BENCH_METHODS[method](problem.bounds, cfg.budget, **kw)
+
+
+def _summary(v: np.ndarray, budget: int) -> dict:
+    return {"median": float(np.median(v)), "q1": float(np.percentile(v, 25)), "q3": float(np.percentile(v, 75)),
+            "n_seeds": int(v.size), "n_reached": int(np.sum(v <= budget))}
+
+
+def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | None = None,
+                  problem_factory: Callable[[str, int], GraspQualityProblem] | None = None) -> dict:
+    """Run every (dims, object, method, seed) search and summarise trials-to-level.
+
+    Args:
+        cfg: :class:`BenchConfig`.
+        progress: show a tqdm bar.
+        plot_dir: where to write ``convergence_<dims>d.png`` (median best-so-far / y* vs trials per object).
+        problem_factory: ``(object, dims) -> problem``; default :class:`PrimitiveGraspProblem`.
+
+    Returns:
+        JSON-ready dict: ``results[dims][object][method]["trials_to"][level]`` =
+        ``{"median", "q1", "q3", "n_seeds", "n_reached"}``, plus per object ``optimum`` and per method
+        ``curve_median`` (median normalised best-so-far per trial) and ``seconds``; ``config``; ``paper``.
+    """
+    from tqdm import tqdm
+
+    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu))
+    total = len(cfg.dims) * len(cfg.objects) * len(cfg.methods) * cfg.repeats
+    bar = tqdm(total=total, desc="bench bo", disable=not progress)
+    results: dict = {}
+    curves: dict = {}
+    for dims in cfg.dims:
+        results[dims] = {}
+        curves[dims] = {}
+        for obj in cfg.objects:
+            prob = factory(obj, int(dims))
+            try:
+                t0 = time.perf_counter()
+                shape = (cfg.grid_2d,) * 2 if dims == "2" else cfg.grid_4d
+                x_star, y_grid, n_grid = dense_grid_optimum(prob, shape)
+                grid_s = time.perf_counter() - t0
+                runs: dict[str, list] = {}
+                secs: dict[str, float] = {}
+                for m in cfg.methods:
+                    runs[m] = []
+                    t1 = time.perf_counter()
+                    for r in range(cfg.repeats):
+                        res = _make(m, prob, cfg).maximize(prob, np.random.default_rng([cfg.seed, r]))
+                        runs[m].append(res.best_so_far)
+                        bar.update(1)
+                    secs[m] = time.perf_counter() - t1
+                y_found = max(float(np.nanmax(b)) for v in runs.values() for b in v)
+                y_star = max(y_grid, y_found)
+                entry: dict = {"optimum": {"y_star": y_star, "y_grid": y_grid, "x_grid": x_star.tolist(),
+                                           "grid_points": n_grid, "grid_seconds": grid_s,
+                                           "optimum_source": "grid" if y_grid >= y_found else "search",
+                                           "bounds": np.asarray(prob.bounds).tolist()}}
+                curves[dims][obj] = {}
+                for m, bests in runs.items():
+                    B = np.nan_to_num(np.array(bests), nan=0.0)  # (repeats, budget)
+                    tt = {}
+                    for lev in LEVELS:
+                        thr = (1.0 - int(lev) / 100.0) * y_star
+                        hit = B >= thr - 1e-15
+                        first = np.where(hit.any(axis=1), np.argmax(hit, axis=1) + 1, cfg.budget + 1)
+                        tt[lev] = _summary(first.astype(float), cfg.budget)
+                    curve = np.median(B / y_star, axis=0) if y_star > 0 else np.zeros(cfg.budget)
+                    curves[dims][obj][m] = (curve, np.percentile(B / max(y_star, 1e-300), [25, 75], axis=0))
+                    entry[m] = {"trials_to": tt, "final_median": float(np.median(B[:, -1] / max(y_star, 1e-300))),
+                                "curve_median": curve.round(5).tolist(), "seconds": secs[m]}
+                results[dims][obj] = entry
+            finally:
+                if hasattr(prob, "close"):
+                    prob.close()
+    bar.close()
+    plots = []
+    if plot_dir is not None:
+        plots = _plot(curves, Path(plot_dir), cfg.budget)
+    return {"config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
+            "results": results, "paper": {k: dict(zip(LEVELS, v)) for k, v in PAPER_TARGETS.items()},
+            "plots": plots}
+
+
+def _plot(curves: dict, out: Path, budget: int) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for dims, objs in curves.items():
+        n = len(objs)
+        cols = min(3, n)
+        rows = math.ceil(n / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+        for ax, (obj, ms) in zip(axes.ravel(), objs.items()):
+            t = np.arange(1, budget + 1)
+            for m, (curve, (q1, q3)) in ms.items():
+                ax.plot(t, curve, label=m)
+                ax.fill_between(t, q1, q3, alpha=0.15)
+            for lev in (0.8, 0.9, 0.95):
+                ax.axhline(lev, color="grey", lw=0.5, ls=":")
+            ax.set_title(f"{obj} ({dims}-D)")
+            ax.set_xlabel("trials")
+            ax.set_ylabel("best so far / optimum")
+            ax.set_ylim(0, 1.05)
+        for ax in axes.ravel()[n:]:
+            ax.axis("off")
+        axes[0, 0].legend(fontsize=8)
+        fig.tight_layout()
+        p = out / f"convergence_{dims}d.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(str(p))
+    return paths
+
+
+def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: int = 0) -> dict:
+    """Milliseconds per search iteration (GP fit + acquisition maximisation) at ``n_obs`` observations.
+
+    The history is ``n_obs`` Sobol points of a smooth 4-D test function with a periodic last dimension; each
+    repeat times one ``_propose`` call of GP-UCB and EI with BLAS on one thread. Iterations alternate between
+    a warm-started refit and a multi-start refit (every ``refit_every`` = 5 rounds); both are reported and
+    ``ms_per_iter`` is the mean over one refit cycle.
+
+    Returns:
+        ``{"ucb": {...}, "ei": {...}, "n_obs", "d"}`` with ``ms_warm``, ``ms_multistart``, ``ms_per_iter``.
+    """
+    rng = np.random.default_rng(seed)
+    bounds = np.array([[0.0, 1.0]] * (d - 1) + [[-np.pi / 2, np.pi / 2]])
+    from rtg.bo_search.search import initial_design
+
+    U = initial_design(n_obs, d, rng)
+    X = bounds[:, 0] + U * (bounds[:, 1] - bounds[:, 0])
+    y = np.sin(3 * X[:, :-1]).sum(axis=1) + np.cos(2 * X[:, -1])
+    out: dict = {"n_obs": n_obs, "d": d, "repeats": repeats}
+    for name, cls in (("ucb", GPUCB), ("ei", ExpectedImprovement)):
+        s = cls(bounds, n_obs + 1, periodic={d - 1: np.pi})
+        s._reset(rng)
+        warm, multi = [], []
+        with _single_thread_blas():
+            for r in range(repeats * s.refit_every):
+                t0 = time.perf_counter()
+                s._propose(1, U, y, rng)
+                dt = (time.perf_counter() - t0) * 1e3
+                (multi if r % s.refit_every == 0 else warm).append(dt)
+        mw, mm = float(np.median(warm)), float(np.median(multi))
+        out[name] = {"ms_warm": mw, "ms_multistart": mm,
+                     "ms_per_iter": ((s.refit_every - 1) * mw + mm) / s.refit_every}
+    return out
+
+
+def save_json(obj: dict, path: Path) -> None:
+    """Write JSON atomically (temp file + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=1))
+    tmp.replace(path)

@@ -1,0 +1,188 @@
+"""Grasp search inside a target's mask: the pipeline's use of the search methods.
+
+The search runs over ``s = (u, v, δ, θ)``:
+
+* ``u, v`` — centre pixel (column, row), continuous, inside the mask's bounding box;
+* ``δ`` — gripper depth *below the local surface*, metres, in ``[depth_offset_min, depth_offset_max]``
+  (Dex-Net: 0.5–5 cm below the surface); the image grasp's ``z = depth[v, u] + δ`` where ``depth[v, u]``
+  is the depth at the nearest pixel. Searching the offset instead of an absolute z keeps every candidate at a
+  sensible depth whatever the object's height, and z still spans the mask's depth range plus the offsets;
+* ``θ`` — jaw-axis angle in ``[−π/2, π/2)``, periodic with period π (the GP treats it so).
+
+Points outside the mask are *rejected* deliberately: the quality function is not called for them and they
+score ``outside_value`` (default 0, the floor of a success probability). The GP therefore learns where the
+mask is; the search cannot return a grasp centred off the object (the best grasp is always inside, unless
+every evaluation was outside, which raises :class:`~rtg.errors.SearchError`).
+
+``quality_fn`` is any batched callable ``(N, 4) -> (N,)`` on image grasps ``[u, v, z, θ]`` (for example
+``functools.partial(model.predict, depth)`` of the GQ-CNN); this module does not import the network.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, SearchResult
+from rtg.errors import ConfigError, InputError, SearchError
+
+__all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS"]
+
+METHODS: dict[str, type[Search]] = {"ucb": GPUCB, "ei": ExpectedImprovement, "random": RandomSearch, "cem": CEM}
+
+
+@dataclass(frozen=True)
+class GraspSearchConfig:
+    """Settings of :func:`plan_grasp`.
+
+    Attributes:
+        depth_offset_min: smallest gripper depth below the surface, metres.
+        depth_offset_max: largest gripper depth below the surface, metres.
+        outside_value: score of a grasp whose centre pixel is outside the mask (not passed to quality_fn).
+        bbox_margin_px: pixels added around the mask's bounding box on each side (clipped to the image).
+        batch_size: points per search round (q); the quality function sees one batch per round.
+    """
+
+    depth_offset_min: float = 0.005
+    depth_offset_max: float = 0.05
+    outside_value: float = 0.0
+    bbox_margin_px: float = 0.0
+    batch_size: int = 1
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.depth_offset_min < self.depth_offset_max:
+            raise ConfigError(f"GraspSearchConfig.depth_offset_min/max: expected 0 <= min < max, found "
+                              f"{self.depth_offset_min}, {self.depth_offset_max}")
+        if not np.isfinite(self.outside_value):
+            raise ConfigError(f"GraspSearchConfig.outside_value: expected a finite number, found {self.outside_value}")
+        if self.bbox_margin_px < 0 or self.batch_size < 1:
+            raise ConfigError(f"GraspSearchConfig: bbox_margin_px >= 0 and batch_size >= 1 expected, found "
+                              f"{self.bbox_margin_px}, {self.batch_size}")
+
+
+@dataclass(frozen=True, eq=False)
+class GraspPlan:
+    """The best image grasp found and the search that found it.
+
+    Attributes:
+        grasp: (4,) float64 image grasp ``[u px (column), v px (row), z m (depth along the optical axis), θ rad]``,
+            θ in [−π/2, π/2).
+        quality: ``quality_fn`` at ``grasp``.
+        method: search method name.
+        bounds: (4, 2) search bounds of ``(u, v, δ, θ)``.
+        result: the :class:`SearchResult` over ``(u, v, δ, θ)`` (outside-mask points score ``outside_value``).
+        grasps: (budget, 4) every image grasp tried ``[u, v, z, θ]`` (z = surface + δ).
+        inside: (budget,) bool, whether each tried grasp's centre pixel was inside the mask.
+    """
+
+    grasp: np.ndarray
+    quality: float
+    method: str
+    bounds: np.ndarray
+    result: SearchResult
+    grasps: np.ndarray
+    inside: np.ndarray
+
+    def to_image_grasp(self) -> object:
+        """The grasp as ``rtg.grasp.ImageGrasp`` (imported lazily; needs the grasp package)."""
+        from rtg.grasp import ImageGrasp  # type: ignore[attr-defined]
+
+        u, v, z, t = (float(a) for a in self.grasp)
+        return ImageGrasp(u=u, v=v, z=z, theta=t)
+
+
+def _check_inputs(depth: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    depth = np.asarray(depth)
+    mask = np.asarray(mask)
+    if depth.ndim != 2:
+        raise InputError(f"depth: expected shape (H, W), found {depth.shape}")
+    if mask.shape != depth.shape:
+        raise InputError(f"mask: expected the depth's shape {depth.shape}, found {mask.shape}")
+    mask = mask.astype(bool) & np.isfinite(depth) & (depth > 0)
+    if not mask.any():
+        raise SearchError("mask: expected at least one pixel with a valid depth inside the mask, found none")
+    return depth.astype(np.float64), mask
+
+
+def grasp_bounds(depth: np.ndarray, mask: np.ndarray, config: GraspSearchConfig | None = None) -> np.ndarray:
+    """Search bounds (4, 2) of ``(u, v, δ, θ)`` for a mask: pixel bbox (± 0.5 px, + margin), offsets, [−π/2, π/2]."""
+    cfg = config or GraspSearchConfig()
+    depth, mask = _check_inputs(depth, mask)
+    H, W = depth.shape
+    rows, cols = np.nonzero(mask)
+    m = cfg.bbox_margin_px
+    u0, u1 = max(cols.min() - 0.5 - m, -0.5), min(cols.max() + 0.5 + m, W - 0.5)
+    v0, v1 = max(rows.min() - 0.5 - m, -0.5), min(rows.max() + 0.5 + m, H - 0.5)
+    return np.array([[u0, u1], [v0, v1], [cfg.depth_offset_min, cfg.depth_offset_max], [-np.pi / 2, np.pi / 2]])
+
+
+def plan_grasp(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.ndarray], np.ndarray], *,
+               method: str = "ucb", budget: int = 50, rng: np.random.Generator | int,
+               K: np.ndarray | None = None, config: GraspSearchConfig | None = None,
+               **search_kwargs: object) -> GraspPlan:
+    """Search the best image grasp on the target's mask.
+
+    Args:
+        depth: (H, W) float, metres along the optical axis.
+        mask: (H, W) bool (or 0/1), the target's pixels.
+        quality_fn: batched ``(N, 4) float64 [u, v, z, θ] -> (N,)`` grasp quality (e.g. the GQ-CNN's
+            ``predict`` bound to ``depth``); NaN marks a grasp that could not be evaluated.
+        method: ``"ucb"`` | ``"ei"`` | ``"random"`` | ``"cem"``.
+        budget: number of grasps tried (quality evaluations + rejected outside-mask points).
+        rng: generator or int seed.
+        K: (3, 3) intrinsics; not needed by the search itself (the grasp stays in image coordinates); accepted
+            so that callers can pass the camera uniformly, and validated when given.
+        config: :class:`GraspSearchConfig`.
+        **search_kwargs: passed to the search class (e.g. ``beta=``, ``xi=``, ``n_init=``).
+
+    Returns:
+        :class:`GraspPlan`.
+
+    Raises:
+        InputError: depth/mask shapes; SearchError: empty mask, bad budget, or no evaluable grasp.
+    """
+    cfg = config or GraspSearchConfig()
+    if method not in METHODS:
+        raise ConfigError(f"method: expected one of {sorted(METHODS)}, found {method!r}")
+    if K is not None and np.asarray(K).shape != (3, 3):
+        raise InputError(f"K: expected shape (3, 3), found {np.asarray(K).shape}")
+    depth, mask = _check_inputs(depth, mask)
+    H, W = depth.shape
+    bounds = grasp_bounds(depth, mask, cfg)
+
+    def to_image(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 4) search points -> image grasps (n, 4) and inside flags (n,)."""
+        ui = np.clip(np.rint(S[:, 0]).astype(np.int64), 0, W - 1)
+        vi = np.clip(np.rint(S[:, 1]).astype(np.int64), 0, H - 1)
+        inside = mask[vi, ui]
+        G = S.copy()
+        G[:, 2] = depth[vi, ui] + S[:, 2]
+        G[:, 3] = np.mod(S[:, 3] + np.pi / 2, np.pi) - np.pi / 2  # θ in [−π/2, π/2)
+        return G, inside
+
+    def objective(S: np.ndarray) -> np.ndarray:
+        G, inside = to_image(S)
+        out = np.full(S.shape[0], float(cfg.outside_value))
+        if inside.any():
+            q = np.asarray(quality_fn(G[inside]), dtype=np.float64)
+            if q.shape != (int(inside.sum()),):
+                raise SearchError(f"quality_fn: expected shape ({int(inside.sum())},) for grasps of shape "
+                                  f"{G[inside].shape}, found {q.shape}")
+            out[inside] = q
+        return out
+
+    kwargs = dict(search_kwargs)
+    if method != "cem":
+        kwargs.setdefault("batch_size", cfg.batch_size)
+    searcher = METHODS[method](bounds, budget, periodic={3: np.pi}, **kwargs)
+    res = searcher.maximize(objective, rng)
+    G, inside = to_image(res.X)
+    score = np.where(inside & np.isfinite(res.y), res.y, -np.inf)
+    if not np.isfinite(score).any():
+        raise SearchError(f"plan_grasp: none of the {budget} grasps tried had its centre inside the mask with a "
+                          f"finite quality; increase the budget or check the mask")
+    ib = int(np.argmax(score))
+    return GraspPlan(grasp=G[ib].copy(), quality=float(res.y[ib]), method=method, bounds=bounds, result=res,
+                     grasps=G, inside=inside)

@@ -1,0 +1,344 @@
+"""Jaw contacts by ray casts and the open-gripper collision check, in PyBullet.
+
+Every function takes the simulator client as its first argument (a
+``pybullet_utils.bullet_client.BulletClient``); nothing here uses PyBullet's implicit default client.
+
+Contact model: each finger pad is sampled by a grid of rays (``pad_rays`` across the pad width along TCP x
+× ``pad_rays`` along its depth, TCP z; the grid covers 90 % of the pad, see :mod:`rtg.grasp.types`). Each ray
+starts on the inner face of the open finger (y = ±open_width/2 in the TCP frame) and runs along the jaw
+axis to the other finger's inner face, i.e. along the line the finger sweeps while closing. A finger's
+contact starts at the first hit on the target body over its rays (where the closing finger touches first);
+the contact normal is the hit normal flipped to point into the object. Rays that touch within
+``contact_tolerance`` (2 mm, pad compliance) of that first touch form the contact patch, whose centroid and
+mean normal are the contact (a flat face seen by the whole pad gives the pad centre). The grasp misses (``None``) when
+either finger's rays hit nothing on the target, or when a finger starts inside the target (Bullet then
+reports hits at fraction 0). Rays whose first hit is another body count as no hit for that ray.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pybullet
+
+from rtg.errors import GraspError, InputError
+from rtg.grasp.types import (
+    FINGER_LENGTH,
+    FINGER_PAD_DEPTH,
+    FINGER_THICKNESS,
+    FINGER_TIP_Z,
+    FINGER_WIDTH,
+    PALM_SIZE,
+    PANDA_MAX_WIDTH,
+    GripperPose,
+)
+
+__all__ = ["Contacts", "find_contacts", "find_contacts_batch", "gripper_collides", "pad_ray_offsets"]
+
+# PyBullet refuses more than 16384 rays per rayTestBatch call (and returned one result short at exactly
+# 16384 in our tests); stay well below.
+_MAX_RAYS_PER_CALL = 8192
+_START_INSIDE_FRACTION = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class Contacts:
+    """The two jaw contacts of a parallel-jaw grasp.
+
+    Attributes:
+        points: (2, 3) float64 contact points, metres, world frame; row 0 the +y finger, row 1 the −y finger.
+        normals: (2, 3) float64 unit surface normals at the contacts, pointing INTO the object.
+        center: (3,) float64 the object's centre of mass, metres, world frame (torque reference point).
+        frame: always ``"world"``.
+        approach: optional (3,) unit gripper approach direction (TCP +z), world frame; it orients the
+            linearised friction cones about the normals, so that ε moves with the grasp under rigid motions.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    center: np.ndarray
+    frame: str = "world"
+    approach: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        points = np.asarray(self.points, dtype=np.float64)
+        normals = np.asarray(self.normals, dtype=np.float64)
+        center = np.asarray(self.center, dtype=np.float64)
+        if points.shape != (2, 3) or normals.shape != (2, 3) or center.shape != (3,):
+            raise InputError(
+                f"Contacts: expected points (2, 3), normals (2, 3), center (3,), found {points.shape}, "
+                f"{normals.shape}, {center.shape}"
+            )
+        if not (np.all(np.isfinite(points)) and np.all(np.isfinite(normals)) and np.all(np.isfinite(center))):
+            raise InputError("Contacts: expected finite points, normals and center")
+        norms = np.linalg.norm(normals, axis=1)
+        if np.any(norms < 1e-9):
+            raise InputError(f"Contacts.normals: expected non-zero normals, found norms {norms.tolist()}")
+        if self.frame != "world":
+            raise InputError(f"Contacts.frame: expected 'world', found {self.frame!r}")
+        arrays = [("points", points), ("normals", normals / norms[:, None]), ("center", center)]
+        if self.approach is not None:
+            a = np.asarray(self.approach, dtype=np.float64)
+            if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-9:
+                raise InputError(f"Contacts.approach: expected a finite non-zero (3,) vector, found {a!r}")
+            arrays.append(("approach", a / np.linalg.norm(a)))
+        for name, arr in arrays:
+            arr = arr.copy()
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def transformed(self, T: np.ndarray) -> Contacts:
+        """The same contacts moved by a rigid transform ``T`` (4, 4) (world → world)."""
+        T = np.asarray(T, dtype=np.float64)
+        R, t = T[:3, :3], T[:3, 3]
+        approach = None if self.approach is None else R @ self.approach
+        return Contacts(self.points @ R.T + t, self.normals @ R.T, R @ self.center + t, approach=approach)
+
+
+def pad_ray_offsets(pad_rays: int = 3) -> np.ndarray:
+    """(pad_rays², 2) float64 (x, z) TCP-frame offsets of the rays that sample one finger pad, metres."""
+    if not isinstance(pad_rays, int | np.integer) or pad_rays < 1:
+        raise InputError(f"pad_rays: expected an integer >= 1, found {pad_rays!r}")
+    if pad_rays == 1:
+        xs = np.zeros(1)
+        zs = np.array([FINGER_TIP_Z - FINGER_PAD_DEPTH / 2])
+    else:
+        xs = np.linspace(-0.45, 0.45, pad_rays) * FINGER_WIDTH
+        zs = FINGER_TIP_Z - FINGER_PAD_DEPTH / 2 + np.linspace(-0.45, 0.45, pad_rays) * FINGER_PAD_DEPTH
+    gx, gz = np.meshgrid(xs, zs, indexing="ij")
+    return np.column_stack([gx.ravel(), gz.ravel()])
+
+
+def _check_width(open_width: float) -> float:
+    w = float(open_width)
+    if not (0.0 < w <= PANDA_MAX_WIDTH + 1e-12):
+        raise InputError(f"open_width: expected a value in (0, {PANDA_MAX_WIDTH}] m, found {open_width}")
+    return w
+
+
+def _body_com(client: Any, body_id: int) -> np.ndarray:
+    try:
+        pos, _ = client.getBasePositionAndOrientation(int(body_id))
+    except pybullet.error as exc:
+        raise GraspError(f"body_id: no body {body_id} in this PyBullet client") from exc
+    return np.asarray(pos, dtype=np.float64)
+
+
+def find_contacts_batch(
+    client: Any,
+    body_id: int,
+    rotations: np.ndarray,
+    positions: np.ndarray,
+    *,
+    open_width: float = PANDA_MAX_WIDTH,
+    pad_rays: int = 3,
+    contact_tolerance: float = 0.002,
+) -> list[Contacts | None]:
+    """Jaw contacts for many gripper poses with one ``rayTestBatch`` call (or a few, beyond 8192 rays).
+
+    Args:
+        client: PyBullet client.
+        body_id: target body unique id.
+        rotations: (S, 3, 3) TCP-to-world rotations (columns: TCP x, y jaw, z approach).
+        positions: (S, 3) TCP positions, metres, world frame.
+        open_width: opening of the jaws before closing, metres.
+        pad_rays: rays per pad side (pad_rays² rays per finger).
+        contact_tolerance: pad compliance, metres: rays that touch within this distance of a finger's
+            first touch form its contact patch (contact = patch centroid, normal = mean patch normal).
+
+    Returns:
+        S entries, :class:`Contacts` or ``None`` for a miss (see the module docstring).
+    """
+    R = np.asarray(rotations, dtype=np.float64)
+    P = np.asarray(positions, dtype=np.float64)
+    if R.ndim != 3 or R.shape[1:] != (3, 3) or P.shape != (R.shape[0], 3):
+        raise InputError(f"rotations/positions: expected (S, 3, 3) and (S, 3), found {R.shape} and {P.shape}")
+    w = _check_width(open_width)
+    if not contact_tolerance >= 0:
+        raise InputError(f"contact_tolerance: expected >= 0 m, found {contact_tolerance}")
+    center = _body_com(client, body_id)
+    S = R.shape[0]
+    if S == 0:
+        return []
+    off = pad_ray_offsets(pad_rays)  # (k, 2)
+    k = off.shape[0]
+    # Ray origins in the TCP frame: finger f (0: +y, 1: −y) at y = ±w/2; ends at the other finger.
+    sign = np.array([1.0, -1.0])
+    local_from = np.zeros((2, k, 3))
+    local_from[:, :, 0] = off[None, :, 0]
+    local_from[:, :, 1] = sign[:, None] * (w / 2)
+    local_from[:, :, 2] = off[None, :, 1]
+    local_to = local_from.copy()
+    local_to[:, :, 1] *= -1.0
+    # World: (S, 2, k, 3)
+    world_from = np.einsum("sij,fkj->sfki", R, local_from) + P[:, None, None, :]
+    world_to = np.einsum("sij,fkj->sfki", R, local_to) + P[:, None, None, :]
+    flat_from = world_from.reshape(-1, 3)
+    flat_to = world_to.reshape(-1, 3)
+    n_rays = flat_from.shape[0]
+    hit_body = np.empty(n_rays, dtype=np.int64)
+    frac = np.empty(n_rays)
+    hit_pos = np.empty((n_rays, 3))
+    hit_nrm = np.empty((n_rays, 3))
+    for start in range(0, n_rays, _MAX_RAYS_PER_CALL):
+        stop = min(n_rays, start + _MAX_RAYS_PER_CALL)
+        res = client.rayTestBatch(flat_from[start:stop].tolist(), flat_to[start:stop].tolist())
+        if len(res) != stop - start:
+            raise GraspError(f"rayTestBatch returned {len(res)} results for {stop - start} rays")
+        for i, r in enumerate(res, start):
+            hit_body[i], frac[i] = r[0], r[2]
+            hit_pos[i], hit_nrm[i] = r[3], r[4]
+    shape = (S, 2, k)
+    hit_body, frac = hit_body.reshape(shape), frac.reshape(shape)
+    hit_pos, hit_nrm = hit_pos.reshape(shape + (3,)), hit_nrm.reshape(shape + (3,))
+    on_target = hit_body == int(body_id)
+    starts_inside = np.any(on_target & (frac <= _START_INSIDE_FRACTION), axis=(1, 2))
+    frac_t = np.where(on_target, frac, np.inf)
+    best_frac = frac_t.min(axis=2)  # (S, 2)
+    valid = np.all(np.isfinite(best_frac), axis=1) & ~starts_inside
+    # Pad compliance: the rays that touch within contact_tolerance of the first touch form the contact patch;
+    # the contact is its centroid, the normal its mean normal.
+    patch = on_target & (frac_t <= best_frac[..., None] + contact_tolerance / w)
+    weight = patch / np.maximum(patch.sum(axis=2, keepdims=True), 1)
+    pts_all = np.einsum("sfk,sfki->sfi", weight, hit_pos)
+    nrm_all = -np.einsum("sfk,sfki->sfi", weight, hit_nrm)
+    nrm_len = np.linalg.norm(nrm_all, axis=2)
+    valid &= np.all(nrm_len > 1e-6, axis=1)
+    out: list[Contacts | None] = []
+    for s in range(S):
+        if not valid[s]:
+            out.append(None)
+            continue
+        out.append(Contacts(pts_all[s], nrm_all[s] / nrm_len[s, :, None], center, approach=R[s, :, 2]))
+    return out
+
+
+def find_contacts(
+    client: Any,
+    body_id: int,
+    pose: GripperPose,
+    *,
+    open_width: float = PANDA_MAX_WIDTH,
+    pad_rays: int = 3,
+    contact_tolerance: float = 0.002,
+) -> Contacts | None:
+    """Where the closing Panda jaws touch the target body, by ray casts along the jaw axis.
+
+    Args:
+        client: PyBullet client (``BulletClient``) holding the body.
+        body_id: target body unique id.
+        pose: TCP pose in the world frame.
+        open_width: opening of the jaws before closing, metres.
+        pad_rays: rays per pad side (pad_rays² rays per finger).
+        contact_tolerance: pad compliance, metres (see :func:`find_contacts_batch`).
+
+    Returns:
+        :class:`Contacts` (row 0: the +y finger) or ``None`` when the jaws close on nothing of the target,
+        one finger misses, or a finger starts inside the target.
+
+    Raises:
+        GraspError: ``pose`` is not in the world frame, or the body does not exist.
+    """
+    if pose.frame != "world":
+        raise GraspError(f"find_contacts: expected a world-frame pose, found frame {pose.frame!r}")
+    return find_contacts_batch(
+        client, body_id, pose.rotation[None], pose.position[None], open_width=open_width, pad_rays=pad_rays,
+        contact_tolerance=contact_tolerance,
+    )[0]
+
+
+def _gripper_boxes(open_width: float) -> tuple[list[list[float]], list[list[float]]]:
+    """Half extents and TCP-frame centres of the palm and the two open fingers, metres."""
+    base_z = FINGER_TIP_Z - FINGER_LENGTH
+    finger_half = [FINGER_WIDTH / 2, FINGER_THICKNESS / 2, FINGER_LENGTH / 2]
+    finger_y = open_width / 2 + FINGER_THICKNESS / 2
+    finger_z = FINGER_TIP_Z - FINGER_LENGTH / 2
+    palm_half = [PALM_SIZE[0] / 2, PALM_SIZE[1] / 2, PALM_SIZE[2] / 2]
+    halves = [palm_half, finger_half, finger_half]
+    centres = [[0.0, 0.0, base_z - PALM_SIZE[2] / 2], [0.0, finger_y, finger_z], [0.0, -finger_y, finger_z]]
+    return halves, centres
+
+
+_DEVNULL_FD: int | None = None
+
+
+@contextmanager
+def _silence_c_stdout() -> Iterator[None]:
+    """Discard what C code prints to stdout meanwhile (PyBullet warns 'TODO: dealloc' on removeCollisionShape)."""
+    global _DEVNULL_FD
+    try:
+        libc = ctypes.CDLL(None)
+        libc.fflush(None)
+        if _DEVNULL_FD is None:
+            _DEVNULL_FD = os.open(os.devnull, os.O_WRONLY)
+        saved = os.dup(1)
+    except (OSError, AttributeError):  # no fd 1 or no libc: just run
+        yield
+        return
+    try:
+        os.dup2(_DEVNULL_FD, 1)
+        yield
+    finally:
+        libc.fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def gripper_collides(
+    client: Any,
+    pose: GripperPose,
+    body_ids: Sequence[int],
+    *,
+    open_width: float = PANDA_MAX_WIDTH,
+    margin: float = 0.0,
+) -> bool:
+    """Whether the open Panda hand at ``pose`` intersects any of the bodies (table, objects).
+
+    The hand is three boxes in the TCP frame (palm and two open fingers; dimensions in :mod:`rtg.grasp.types`),
+    one temporary compound collision shape queried with ``getClosestPoints`` against each body and removed
+    again. The arm behind the hand is not modelled.
+
+    Args:
+        client: PyBullet client.
+        pose: TCP pose in the world frame.
+        body_ids: bodies to test (e.g. ``[world.table_id, *world.object_ids]``).
+        open_width: finger opening, metres.
+        margin: report a collision when closer than this, metres (≥ 0).
+
+    Returns:
+        True when any box is within ``margin`` of (or penetrates) any body.
+    """
+    if pose.frame != "world":
+        raise GraspError(f"gripper_collides: expected a world-frame pose, found frame {pose.frame!r}")
+    w = _check_width(open_width)
+    if not margin >= 0:
+        raise InputError(f"margin: expected >= 0 m, found {margin}")
+    halves, centres = _gripper_boxes(w)
+    shape = client.createCollisionShapeArray(
+        shapeTypes=[pybullet.GEOM_BOX] * 3, halfExtents=halves, collisionFramePositions=centres
+    )
+    if shape < 0:
+        raise GraspError("gripper_collides: PyBullet could not create the gripper collision shape")
+    try:
+        pos, quat = pose.position.tolist(), pose.quaternion.tolist()
+        for b in body_ids:
+            pts = client.getClosestPoints(
+                bodyA=-1,
+                bodyB=int(b),
+                distance=float(margin),
+                collisionShapeA=shape,
+                collisionShapePositionA=pos,
+                collisionShapeOrientationA=quat,
+            )
+            if pts:
+                return True
+        return False
+    finally:
+        with _silence_c_stdout():
+            client.removeCollisionShape(shape)

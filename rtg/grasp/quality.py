@@ -1,0 +1,322 @@
+"""Wrench-space grasp quality: Ferrari–Canny ε, force closure and the robust ε of Dex-Net.
+
+Wrench model (per contact i with point p_i, inward unit normal n_i, object centre of mass c, unit normal
+force):
+
+* friction cone linearised by ``n_edges`` edges f_ij = n_i + μ (cos φ_j t1_i + sin φ_j t2_i),
+  φ_j = 2πj / n_edges; wrench w_ij = (f_ij, λ (p_i − c) × f_ij) with λ = ``torque_scale`` (1 / the object's
+  characteristic length, so that forces and torques are comparable);
+* soft fingers (Dex-Net ``soft_fingers: 1``): two more wrenches (0, ± λ μ r n_i) per contact — the torsional
+  friction a contact patch of effective radius r = ``torsion_radius`` resists about its normal. Without
+  them two contacts never resist a torque about the line through them, so every parallel-jaw grasp has
+  ε = 0 in 6-D.
+
+ε is the distance from the origin to the nearest facet of the convex hull (``scipy.spatial.ConvexHull``)
+of all primitive wrenches (the L1 / "sum of normal forces ≤ 1" Ferrari–Canny metric); it is 0 when the
+origin is not strictly inside the hull (no force closure) or when the hull is degenerate (Qhull error).
+ε is invariant under rigid motions of the whole problem (contacts and centre moved together).
+
+Robust ε (Dex-Net 2.0): the mean of ε over ``n_samples`` perturbations. Perturbing the object pose is
+equivalent to perturbing the gripper pose relative to the object, so each sample moves the gripper:
+rotation about the object's centre of mass with rotation vector ~ N(0, ``rot_std``² I) (default 3°) and
+translation ~ N(0, ``trans_std``² I) (default 2.5 mm); the friction coefficient is drawn per sample from
+N(``mu_mean``, ``mu_std``²) truncated to [0, 1] (defaults 0.5, 0.1). Contacts are re-found by ray casts for
+every sample, all samples in one ``rayTestBatch`` call; a sample whose jaws miss scores 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.transform import Rotation
+
+from rtg.errors import GraspError, InputError
+from rtg.grasp.contacts import Contacts, _body_com, find_contacts_batch
+from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose
+
+__all__ = [
+    "DEFAULT_TORSION_RADIUS",
+    "GraspQuality",
+    "contact_wrenches",
+    "ferrari_canny",
+    "force_closure",
+    "characteristic_length",
+    "evaluate_grasp",
+    "robust_ferrari_canny",
+]
+
+DEFAULT_TORSION_RADIUS: float = 0.005
+"""Effective contact-patch radius for soft-finger torsional friction, metres (Panda pad ≈ 2 × 1.8 cm)."""
+
+
+def _tangents(n: np.ndarray, ref: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing the unit vector ``n`` (3,) to a right-handed orthonormal basis.
+
+    ``t1`` is the component of ``ref`` (the approach direction) orthogonal to ``n`` when that is not
+    degenerate, so that the cone edges move with the grasp; otherwise a fixed world axis is used.
+    """
+    t1 = None
+    if ref is not None:
+        t = ref - (ref @ n) * n
+        if np.linalg.norm(t) > 1e-6:
+            t1 = t / np.linalg.norm(t)
+    if t1 is None:
+        a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        t1 = np.cross(n, a)
+        t1 /= np.linalg.norm(t1)
+    return t1, np.cross(n, t1)
+
+
+def contact_wrenches(
+    contacts: Contacts,
+    mu: float,
+    *,
+    torque_scale: float,
+    n_edges: int = 8,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+) -> np.ndarray:
+    """The primitive contact wrenches whose convex hull defines ε.
+
+    Args:
+        contacts: the contacts (world frame, normals into the object).
+        mu: friction coefficient, ≥ 0.
+        torque_scale: factor on torques, 1/metres (1 / characteristic length).
+        n_edges: friction-cone edges per contact, ≥ 3.
+        soft_fingers: add the ± torsional-friction wrenches about each normal.
+        torsion_radius: effective patch radius for torsional friction, metres.
+
+    Returns:
+        (n_contacts · (n_edges + 2 · soft_fingers), 6) float64 wrenches (force N, scaled torque N).
+    """
+    if not (math.isfinite(mu) and mu >= 0):
+        raise InputError(f"mu: expected a friction coefficient >= 0, found {mu}")
+    if not (math.isfinite(torque_scale) and torque_scale > 0):
+        raise InputError(f"torque_scale: expected > 0 (1 / characteristic length in metres), found {torque_scale}")
+    if not isinstance(n_edges, int | np.integer) or n_edges < 3:
+        raise InputError(f"n_edges: expected an integer >= 3, found {n_edges!r}")
+    if not (math.isfinite(torsion_radius) and torsion_radius >= 0):
+        raise InputError(f"torsion_radius: expected >= 0 m, found {torsion_radius}")
+    phi = 2.0 * np.pi * np.arange(n_edges) / n_edges
+    cphi, sphi = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    rows = []
+    for p, n in zip(contacts.points, contacts.normals):
+        t1, t2 = _tangents(n, contacts.approach)
+        forces = n[None, :] + mu * (cphi * t1[None, :] + sphi * t2[None, :])  # (n_edges, 3)
+        torques = torque_scale * np.cross(p - contacts.center, forces)
+        rows.append(np.hstack([forces, torques]))
+        if soft_fingers:
+            tors = torque_scale * mu * torsion_radius * n
+            rows.append(np.array([[0.0, 0.0, 0.0, *tors], [0.0, 0.0, 0.0, *(-tors)]]))
+    return np.vstack(rows)
+
+
+def _epsilon(wrenches: np.ndarray) -> float:
+    """Distance from the origin to the hull of ``wrenches`` (M, 6); 0 unless the origin is strictly inside."""
+    try:
+        hull = ConvexHull(wrenches)
+    except (QhullError, ValueError):
+        return 0.0
+    # equations: (F, 7) unit outward normals a and offsets b with a·x + b ≤ 0 inside; distance of 0 is −b.
+    dist = -hull.equations[:, -1]
+    eps = float(dist.min())
+    return eps if eps > 1e-12 else 0.0
+
+
+def ferrari_canny(
+    contacts: Contacts | None,
+    mu: float,
+    *,
+    torque_scale: float,
+    n_edges: int = 8,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+) -> float:
+    """Ferrari–Canny ε (L1) of the contacts in 6-D wrench space (see the module docstring).
+
+    Args:
+        contacts: the contacts, or ``None`` for a missed grasp (ε = 0).
+        mu: friction coefficient, ≥ 0.
+        torque_scale: factor on torques, 1/metres.
+        n_edges: friction-cone edges per contact.
+        soft_fingers: include torsional friction.
+        torsion_radius: effective patch radius for torsional friction, metres.
+
+    Returns:
+        ε ≥ 0 (0 when not in force closure or the hull is degenerate).
+    """
+    if contacts is None:
+        return 0.0
+    if soft_fingers and len(contacts.points) == 2 and not force_closure(contacts, mu):
+        # Two soft-finger contacts are in force closure iff the line between them lies strictly inside both
+        # (true) friction cones (Nguyen 1988); the linearised cones are inscribed, so ε = 0 without a hull.
+        return 0.0
+    W = contact_wrenches(
+        contacts, mu, torque_scale=torque_scale, n_edges=n_edges, soft_fingers=soft_fingers,
+        torsion_radius=torsion_radius,
+    )
+    return _epsilon(W)
+
+
+def force_closure(contacts: Contacts | None, mu: float) -> bool:
+    """Antipodal two-contact force closure: the line between the contacts lies inside both friction cones.
+
+    Args:
+        contacts: two contacts (normals into the object), or ``None`` (False).
+        mu: friction coefficient, ≥ 0 (cone half angle atan μ; μ = 0 is never force closure).
+
+    Returns:
+        True when the angle between each inward normal and the line towards the other contact is strictly
+        smaller than atan μ.
+    """
+    if contacts is None:
+        return False
+    if not (math.isfinite(mu) and mu >= 0):
+        raise InputError(f"mu: expected a friction coefficient >= 0, found {mu}")
+    v = contacts.points[1] - contacts.points[0]
+    d = float(np.linalg.norm(v))
+    if d < 1e-9:
+        return False
+    v /= d
+    cos_alpha = math.cos(math.atan(mu))
+    return bool(contacts.normals[0] @ v > cos_alpha and contacts.normals[1] @ (-v) > cos_alpha)
+
+
+def characteristic_length(client: Any, body_id: int) -> float:
+    """Characteristic length of a body for torque scaling: the mean half extent of its AABB, metres."""
+    try:
+        lo, hi = client.getAABB(int(body_id))
+    except Exception as exc:  # pybullet.error
+        raise GraspError(f"body_id: no body {body_id} in this PyBullet client") from exc
+    L = float(np.mean(np.subtract(hi, lo)) / 2.0)
+    if not L > 0:
+        raise GraspError(f"body {body_id}: degenerate AABB {lo}–{hi}")
+    return L
+
+
+@dataclass(frozen=True)
+class GraspQuality:
+    """Labels of one grasp (the Dex-Net dataset fields).
+
+    Attributes:
+        ferrari_canny: nominal ε at μ = ``mu_mean``.
+        force_closure: nominal force closure at μ = ``mu_mean``.
+        robust_ferrari_canny: mean ε over the perturbation samples.
+        contacts_found: whether the nominal jaws touch the object on both sides.
+    """
+
+    ferrari_canny: float
+    force_closure: bool
+    robust_ferrari_canny: float
+    contacts_found: bool
+
+
+def _truncated_normal(rng: np.random.Generator, mean: float, std: float, size: int) -> np.ndarray:
+    out = rng.normal(mean, std, size)
+    bad = (out < 0) | (out > 1)
+    for _ in range(100):
+        if not bad.any():
+            break
+        out[bad] = rng.normal(mean, std, int(bad.sum()))
+        bad = (out < 0) | (out > 1)
+    return np.clip(out, 0.0, 1.0)
+
+
+def evaluate_grasp(
+    client: Any,
+    body_id: int,
+    pose: GripperPose,
+    rng: np.random.Generator,
+    *,
+    n_samples: int = 10,
+    mu_mean: float = 0.5,
+    mu_std: float = 0.1,
+    trans_std: float = 0.0025,
+    rot_std: float = math.radians(3.0),
+    torque_scale: float | None = None,
+    open_width: float = PANDA_MAX_WIDTH,
+    n_edges: int = 4,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+    pad_rays: int = 3,
+) -> GraspQuality:
+    """Nominal ε, force closure and robust ε of one grasp, with one batch of ray casts.
+
+    Args:
+        client: PyBullet client holding the body.
+        body_id: target body unique id.
+        pose: TCP pose, world frame.
+        rng: source of the perturbations.
+        n_samples: perturbation samples for the robust metric, ≥ 1.
+        mu_mean, mu_std: friction distribution N(mu_mean, mu_std²) truncated to [0, 1]; the nominal
+            metrics use ``mu_mean``.
+        trans_std: std of the gripper translation perturbation per axis, metres.
+        rot_std: std of the rotation-vector perturbation per axis (about the object's COM), radians.
+        torque_scale: 1/metres; default 1 / :func:`characteristic_length` of the body.
+        open_width: jaw opening before closing, metres.
+        n_edges, soft_fingers, torsion_radius: wrench model (:func:`ferrari_canny`); 4 cone edges by
+            default here (a 6-D hull of 12 wrenches costs about a fifth of one with 20, and ε moves by a
+            few per cent), for dataset throughput.
+        pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`).
+
+    Returns:
+        :class:`GraspQuality`.
+    """
+    if pose.frame != "world":
+        raise GraspError(f"evaluate_grasp: expected a world-frame pose, found frame {pose.frame!r}")
+    if not isinstance(n_samples, int | np.integer) or n_samples < 1:
+        raise InputError(f"n_samples: expected an integer >= 1, found {n_samples!r}")
+    for name, val in (("mu_mean", mu_mean), ("mu_std", mu_std), ("trans_std", trans_std), ("rot_std", rot_std)):
+        if not (math.isfinite(val) and val >= 0):
+            raise InputError(f"{name}: expected a finite value >= 0, found {val}")
+    if not isinstance(rng, np.random.Generator):
+        raise InputError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
+    scale = torque_scale if torque_scale is not None else 1.0 / characteristic_length(client, body_id)
+    com = _body_com(client, body_id)
+    R0, p0 = pose.rotation, pose.position
+    dR = Rotation.from_rotvec(rng.normal(0.0, rot_std, (n_samples, 3))).as_matrix()  # (S, 3, 3)
+    dt = rng.normal(0.0, trans_std, (n_samples, 3))
+    mus = _truncated_normal(rng, mu_mean, mu_std, n_samples) if mu_std > 0 else np.full(n_samples, mu_mean)
+    rotations = np.concatenate([R0[None], dR @ R0[None]], axis=0)
+    positions = np.concatenate([p0[None], com + (p0 - com) @ dR.transpose(0, 2, 1) + dt], axis=0)
+    contacts = find_contacts_batch(client, body_id, rotations, positions, open_width=open_width, pad_rays=pad_rays)
+    kw = {"torque_scale": scale, "n_edges": n_edges, "soft_fingers": soft_fingers, "torsion_radius": torsion_radius}
+    nominal = contacts[0]
+    eps0 = ferrari_canny(nominal, mu_mean, **kw)
+    fc0 = force_closure(nominal, mu_mean)
+    robust = float(np.mean([ferrari_canny(c, float(m), **kw) for c, m in zip(contacts[1:], mus)]))
+    return GraspQuality(eps0, fc0, robust, nominal is not None)
+
+
+def robust_ferrari_canny(
+    client: Any,
+    body_id: int,
+    pose: GripperPose,
+    rng: np.random.Generator,
+    *,
+    n_samples: int = 10,
+    mu_mean: float = 0.5,
+    mu_std: float = 0.1,
+    trans_std: float = 0.0025,
+    rot_std: float = math.radians(3.0),
+    torque_scale: float | None = None,
+    open_width: float = PANDA_MAX_WIDTH,
+    n_edges: int = 4,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+    pad_rays: int = 3,
+) -> float:
+    """Robust Ferrari–Canny ε: mean ε over pose and friction perturbations (see :func:`evaluate_grasp`).
+
+    Returns:
+        Mean ε ≥ 0 over ``n_samples`` samples; misses count as 0.
+    """
+    return evaluate_grasp(
+        client, body_id, pose, rng, n_samples=n_samples, mu_mean=mu_mean, mu_std=mu_std, trans_std=trans_std,
+        rot_std=rot_std, torque_scale=torque_scale, open_width=open_width, n_edges=n_edges,
+        soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays,
+    ).robust_ferrari_canny

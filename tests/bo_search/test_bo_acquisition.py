@@ -1,0 +1,92 @@
+"""Acquisitions against closed forms / Monte Carlo / quadrature; the inner optimiser on known maxima."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+from rtg.bo_search import InnerConfig, beta_from_slides, expected_improvement, maximize_acquisition, srinivas_beta, ucb
+from rtg.errors import ConfigError
+
+
+def test_ei_closed_form_quadrature_and_monte_carlo() -> None:
+    rng = np.random.default_rng(0)
+    mu = rng.normal(size=20)
+    sd = rng.uniform(0.05, 2.0, size=20)
+    best, xi = 0.3, 0.1
+    ei = expected_improvement(mu, sd, best, xi)
+    z = (mu - best - xi) / sd
+    direct = (mu - best - xi) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+    np.testing.assert_allclose(ei, direct, rtol=1e-12, atol=1e-14)
+    for m, s, e in zip(mu[:5], sd[:5], ei[:5]):
+        q, _ = integrate.quad(lambda f, m=m, s=s: (f - best - xi) * stats.norm.pdf(f, m, s), best + xi, np.inf)
+        assert e == pytest.approx(q, rel=1e-7, abs=1e-10)
+    # Monte Carlo: 4e5 samples, 5 standard errors
+    f = mu[:, None] + sd[:, None] * rng.standard_normal((20, 400_000))
+    imp = np.maximum(f - best - xi, 0.0)
+    se = imp.std(axis=1) / np.sqrt(imp.shape[1])
+    assert np.all(np.abs(imp.mean(axis=1) - ei) < 5 * se + 1e-12)
+
+
+def test_ei_limits() -> None:
+    # σ = 0: plain improvement; far tail: positive and tiny, never negative
+    np.testing.assert_allclose(expected_improvement(np.array([1.0, -1.0]), np.zeros(2), 0.0), [1.0, 0.0])
+    tail = expected_improvement(np.array([-30.0]), np.array([1.0]), 0.0)
+    assert 0.0 <= tail[0] < 1e-190
+    # EI decreases with xi and increases with sigma
+    mu, sd = np.zeros(5), np.linspace(0.1, 2.0, 5)
+    assert np.all(np.diff(expected_improvement(mu, sd, 0.5)) > 0)
+    assert np.all(expected_improvement(mu, sd, 0.5, xi=0.2) < expected_improvement(mu, sd, 0.5, xi=0.0))
+    with pytest.raises(ConfigError):
+        expected_improvement(mu, sd, 0.0, xi=-1.0)
+
+
+def test_ucb_convention_and_monotone_in_beta() -> None:
+    mu, sd = np.array([0.0, 1.0, -2.0]), np.array([1.0, 0.5, 3.0])
+    np.testing.assert_allclose(ucb(mu, sd, 4.0), mu + 2.0 * sd)
+    betas = np.linspace(0.0, 10.0, 11)
+    vals = np.array([ucb(mu, sd, b) for b in betas])
+    assert np.all(np.diff(vals, axis=0) > 0)  # strictly increasing for σ > 0
+    np.testing.assert_array_equal(ucb(mu, np.zeros(3), 9.0), mu)  # no bonus at σ = 0
+    with pytest.raises(ConfigError):
+        ucb(mu, sd, -1.0)
+
+
+def test_srinivas_schedule() -> None:
+    b = [srinivas_beta(t, 4) for t in range(1, 60)]
+    assert np.all(np.diff(b) > 0)
+    # finite-domain form with scale 1: 2 log(|D| t² π² / 6δ)
+    assert srinivas_beta(7, 2, scale=1.0, domain_size=500.0, delta=0.05) == pytest.approx(
+        2 * np.log(500 * 49 * np.pi**2 / (6 * 0.05)))
+    assert srinivas_beta(7, 2) == pytest.approx(0.2 * srinivas_beta(7, 2, scale=1.0))
+    # the slides' β σ² equals √β' σ at σ0
+    s0, bs = 0.4, 3.0
+    assert np.sqrt(beta_from_slides(bs, s0)) * s0 == pytest.approx(bs * s0**2)
+
+
+@pytest.mark.parametrize("d", [1, 2, 4])
+def test_inner_optimiser_finds_a_narrow_interior_maximum(d: int) -> None:
+    rng = np.random.default_rng(d)
+    c = rng.uniform(0.1, 0.9, size=d)
+
+    def acq(U: np.ndarray) -> np.ndarray:
+        return np.exp(-np.sum((U - c) ** 2, axis=1) / (2 * 0.05**2)) + 0.3 * np.exp(-np.sum(U**2, axis=1))
+
+    u, v = maximize_acquisition(acq, d, rng)
+    np.testing.assert_allclose(u, c, atol=2e-3)
+    assert v == pytest.approx(float(acq(u[None])[0]))
+    # DIRECT alone (no random starts, no polish) still lands near it
+    u2, _ = maximize_acquisition(acq, d, rng, config=InnerConfig(direct_maxfun=300, n_random=0, n_polish=0))
+    assert np.max(np.abs(u2 - c)) < 0.05
+
+
+def test_inner_optimiser_uses_candidates_at_the_boundary() -> None:
+    def acq(U: np.ndarray) -> np.ndarray:
+        return -np.sum((U - 1.0) ** 2, axis=1)
+
+    u, v = maximize_acquisition(acq, 3, np.random.default_rng(0), config=InnerConfig(direct_maxfun=0, n_random=8),
+                                candidates=np.array([[0.9, 0.9, 0.9]]))
+    np.testing.assert_allclose(u, 1.0, atol=1e-6)
+    with pytest.raises(ConfigError):
+        InnerConfig(direct_maxfun=0, n_random=0)

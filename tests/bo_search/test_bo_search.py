@@ -1,0 +1,136 @@
+"""The search loop: convergence on standard functions, determinism, NaN handling, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rtg.bo_search import BRANIN, CEM, GPUCB, HARTMANN3, ExpectedImprovement, RandomSearch, fit_gmm, initial_design
+from rtg.errors import SearchError
+
+SEEDS = range(3)
+
+
+def _gap(cls, fn, budget, seed, **kw) -> float:
+    r = cls(fn.bounds, budget=budget, **kw).maximize(fn.f, np.random.default_rng(seed))
+    assert r.X.shape == (budget, fn.bounds.shape[0]) and r.y.shape == (budget,)
+    np.testing.assert_allclose(fn.f(r.X), r.y)  # the history is what was evaluated
+    assert np.all(r.X >= fn.bounds[:, 0]) and np.all(r.X <= fn.bounds[:, 1])
+    return fn.f_max - r.y_best
+
+
+def test_known_optima_are_right() -> None:
+    for fn in (BRANIN, HARTMANN3):
+        assert fn.f(fn.x_max[None])[0] == pytest.approx(fn.f_max, abs=1e-4)
+        X = initial_design(4096, fn.bounds.shape[0], np.random.default_rng(0)) * np.ptp(fn.bounds, axis=1) \
+            + fn.bounds[:, 0]
+        assert np.max(fn.f(X)) <= fn.f_max + 1e-9
+
+
+@pytest.mark.parametrize("fn,budget,tol", [(BRANIN, 40, 0.15), (HARTMANN3, 35, 0.05)])
+@pytest.mark.parametrize("cls", [GPUCB, ExpectedImprovement])
+def test_bo_converges_and_beats_random(fn, budget, tol, cls) -> None:
+    gaps = [_gap(cls, fn, budget, s) for s in SEEDS]
+    rnd = [_gap(RandomSearch, fn, budget, s) for s in SEEDS]
+    assert max(gaps) < tol, gaps
+    assert np.mean(gaps) < 0.25 * np.mean(rnd), (gaps, rnd)
+
+
+def test_cem_improves_on_its_initial_population() -> None:
+    fn = HARTMANN3
+    for s in SEEDS:
+        r = CEM(fn.bounds, budget=60, n_init=20).maximize(fn.f, np.random.default_rng(s))
+        init_best = np.max(r.y[:20])
+        later = r.y[20:]
+        assert np.mean(later) > np.mean(r.y[:20])  # the GMM concentrates on the good region
+        assert r.y_best >= init_best
+        assert r.round_index[-1] == 4
+
+
+def test_gmm_em_recovers_two_clusters() -> None:
+    rng = np.random.default_rng(0)
+    X = np.vstack([rng.normal([0.2, 0.2], 0.02, size=(200, 2)), rng.normal([0.8, 0.6], 0.05, size=(100, 2))])
+    w, mu, var = fit_gmm(X, 2, np.random.default_rng(1))
+    order = np.argsort(mu[:, 0])
+    np.testing.assert_allclose(w[order], [2 / 3, 1 / 3], atol=0.02)
+    np.testing.assert_allclose(mu[order], [[0.2, 0.2], [0.8, 0.6]], atol=0.02)
+    np.testing.assert_allclose(np.sqrt(var[order]), [[0.02, 0.02], [0.05, 0.05]], rtol=0.2)
+    # fewer points than components: no collapse below the floor
+    w, mu, var = fit_gmm(X[:2], 3, rng, var_floor=1e-3)
+    assert len(w) == 2 and np.all(var >= 1e-3)
+
+
+@pytest.mark.parametrize("cls", [GPUCB, ExpectedImprovement, RandomSearch, CEM])
+def test_same_rng_same_result(cls) -> None:
+    a = cls(BRANIN.bounds, budget=14, batch_size=2).maximize(BRANIN.f, np.random.default_rng(5))
+    b = cls(BRANIN.bounds, budget=14, batch_size=2).maximize(BRANIN.f, np.random.default_rng(5))
+    c = cls(BRANIN.bounds, budget=14, batch_size=2).maximize(BRANIN.f, np.random.default_rng(6))
+    np.testing.assert_array_equal(a.X, b.X)
+    np.testing.assert_array_equal(a.y, b.y)
+    assert not np.array_equal(a.X, c.X)
+
+
+def test_batch_rounds_and_best_so_far() -> None:
+    calls = []
+
+    def f(X):
+        calls.append(X.shape[0])
+        return BRANIN.f(X)
+
+    r = GPUCB(BRANIN.bounds, budget=17, n_init=5, batch_size=4).maximize(f, 0)
+    assert calls == [5, 4, 4, 4]
+    np.testing.assert_array_equal(r.round_index, np.repeat([0, 1, 2, 3], [5, 4, 4, 4]))
+    np.testing.assert_array_equal(r.best_so_far, np.maximum.accumulate(r.y))
+    assert r.trials_to(r.y_best) == int(np.argmax(r.y)) + 1
+    assert r.trials_to(r.y_best + 1.0) is None
+    assert len(r.overhead_s) == 4
+    # the batch points are distinct (the believer moves the next point away)
+    for k in (1, 2, 3):
+        P = r.X[r.round_index == k]
+        assert np.min(np.linalg.norm(P[:, None] - P[None], axis=2) + np.eye(4) * 1e9) > 1e-3
+
+
+def test_periodic_dimension_search() -> None:
+    # maximum on the seam θ = ±π/2: a periodic GP finds it from both sides
+    bounds = np.array([[0.0, 1.0], [-np.pi / 2, np.pi / 2]])
+
+    def f(X):
+        return np.cos(2 * (X[:, 1] - np.pi / 2)) - 4 * (X[:, 0] - 0.6) ** 2
+
+    r = GPUCB(bounds, budget=25, periodic={1: np.pi}).maximize(f, 1)
+    assert r.y_best > 1.0 - 0.02
+    r = CEM(bounds, budget=40, periodic={1: np.pi}).maximize(f, 1)
+    assert np.all(r.X[:, 1] >= -np.pi / 2) and np.all(r.X[:, 1] <= np.pi / 2)
+
+
+def test_nan_recorded_and_skipped() -> None:
+    seen = []
+
+    def f(X):
+        y = BRANIN.f(X)
+        y[X[:, 0] < 0] = np.nan  # half the domain fails
+        seen.append(y)
+        return y
+
+    r = ExpectedImprovement(BRANIN.bounds, budget=20).maximize(f, 3)
+    assert r.n_nan == int(np.isnan(r.y).sum()) > 0
+    np.testing.assert_array_equal(np.isnan(r.y), np.isnan(np.concatenate(seen)))
+    assert np.isfinite(r.y_best) and r.x_best[0] >= 0
+    assert np.all(np.isfinite(r.best_so_far[np.argmax(np.isfinite(r.y)):]))
+
+
+def test_errors() -> None:
+    with pytest.raises(SearchError, match="low < high"):
+        GPUCB([[0.0, 1.0], [1.0, 0.5]])
+    with pytest.raises(SearchError, match=r"shape \(d, 2\)"):
+        RandomSearch([0.0, 1.0])
+    with pytest.raises(SearchError, match="initial design"):
+        GPUCB(BRANIN.bounds, budget=3, n_init=5)
+    with pytest.raises(SearchError, match="budget"):
+        CEM(BRANIN.bounds, budget=0)
+    with pytest.raises(SearchError, match="shape"):
+        RandomSearch(BRANIN.bounds, budget=4).maximize(lambda X: np.zeros((X.shape[0], 1)), 0)
+    with pytest.raises(SearchError, match="NaN for all"):
+        GPUCB(BRANIN.bounds, budget=8).maximize(lambda X: np.full(X.shape[0], np.nan), 0)
+    with pytest.raises(SearchError, match="finite"):
+        GPUCB(BRANIN.bounds, budget=8).maximize(lambda X: np.full(X.shape[0], np.inf), 0)

@@ -1,0 +1,60 @@
+"""Synthetic Dex-Net-format data for the grasp_net tests (no simulation)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rtg.grasp_net.dataset import GraspDatasetWriter
+
+K_TEST = np.array([[525.0, 0.0, 320.0], [0.0, 525.0, 240.0], [0.0, 0.0, 1.0]])
+
+
+def synthetic_shard(rng: np.random.Generator, m: int, *, obj_offset: int = 0, n_objects: int = 5) -> dict:
+    """M datapoints whose label is learnable: positives have a narrow ridge along the middle row."""
+    rfc = np.where(rng.random(m) < 0.35, rng.uniform(0.0025, 0.01, m), rng.uniform(0.0, 0.0019, m))
+    pos = rfc > 0.002
+    z = rng.uniform(0.62, 0.72, m).astype(np.float32)
+    yy = np.arange(32)[None, :, None]
+    width = np.where(pos, 2.0, 7.0)[:, None, None]
+    im = 0.7 - 0.03 * np.exp(-((yy - 15.5) ** 2) / (2 * width**2)) * np.ones((m, 32, 32))
+    im = im + rng.normal(0, 0.0005, im.shape)
+    hand = np.zeros((m, 7), np.float32)
+    hand[:, 0] = rng.uniform(100, 380, m)
+    hand[:, 1] = rng.uniform(100, 540, m)
+    hand[:, 2] = z
+    hand[:, 3] = rng.uniform(-np.pi / 2, np.pi / 2, m)
+    hand[:, 4] = hand[:, 0] - 240
+    hand[:, 5] = hand[:, 1] - 320
+    hand[:, 6] = 60.0
+    obj = rng.integers(0, n_objects, m) + obj_offset
+    return {
+        "depth_ims_tf_table": im[..., None].astype(np.float32),
+        "hand_poses": hand,
+        "robust_ferrari_canny": rfc.astype(np.float32),
+        "ferrari_canny": (rfc * rng.uniform(0.8, 1.2, m)).astype(np.float32),
+        "force_closure": (rfc > 0.001).astype(np.uint8),
+        "grasp_success": (pos ^ (rng.random(m) < 0.1)).astype(np.uint8),
+        "object_labels": obj.astype(np.int32),
+        "pose_labels": rng.integers(0, 3, m).astype(np.int32),
+        "image_labels": rng.integers(0, 40, m).astype(np.int32),
+    }
+
+
+def make_dataset(path: Path, *, n_shards: int = 3, rows: int = 100, seed: int = 0, chunk_rows: int = 64) -> Path:
+    rng = np.random.default_rng(seed)
+    with GraspDatasetWriter(
+        path,
+        camera_intrinsics=K_TEST,
+        gripper_width=0.08,
+        generator_config={"test": True, "rows": rows},
+        seed=seed,
+        include_grasp_success=True,
+        chunk_rows=chunk_rows,
+    ) as w:
+        for k in range(n_shards):
+            w.append_shard(synthetic_shard(rng, rows, obj_offset=0, n_objects=10), shard_id=k)
+        w.write_splits()
+    return path
+
