@@ -54,6 +54,7 @@ class DetectBenchConfig:
         depth_only: also run the depth-only variant.
         discovery: the detector's settings (``refine`` is overridden per variant).
         width, height: camera image size, pixels (the focal length scales with the width: 525 px at 640).
+        depth_noise_std: Gaussian depth noise of the simulated camera, metres (0 = the renderer's exact depth).
     """
 
     scenes: int = 100
@@ -68,6 +69,7 @@ class DetectBenchConfig:
     discovery: DiscoveryConfig = field(default_factory=DiscoveryConfig)
     width: int = 640
     height: int = 480
+    depth_noise_std: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenes, int) or self.scenes < 1:
@@ -81,6 +83,8 @@ class DetectBenchConfig:
             raise ConfigError(f"DetectBenchConfig.split: expected train, test or primitives, found {self.split!r}")
         if not 0 < self.iou_threshold < 1:
             raise ConfigError(f"DetectBenchConfig.iou_threshold: expected in (0, 1), found {self.iou_threshold}")
+        if not self.depth_noise_std >= 0:
+            raise ConfigError(f"DetectBenchConfig.depth_noise_std: expected >= 0 m, found {self.depth_noise_std}")
         if self.min_visible_px < 1 or self.max_attempts < 1:
             raise ConfigError("DetectBenchConfig.min_visible_px/max_attempts: expected >= 1")
 
@@ -218,7 +222,12 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
     from rtg.sim import CameraConfig, SimConfig, World
 
     cv2.setNumThreads(1)
-    cam = CameraConfig(width=config.width, height=config.height, fy=525.0 * config.width / 640.0)
+    cam = CameraConfig(
+        width=config.width,
+        height=config.height,
+        fy=525.0 * config.width / 640.0,
+        depth_noise_std=config.depth_noise_std,
+    )
     variants = [v for v in VARIANTS if config.depth_only or v != "grabcut_depth_only"]
     detectors = {
         "grabcut": GrabCutDiscovery(config.discovery.replace(refine=True)),

@@ -56,7 +56,9 @@ class DiscoveryConfig:
         plane_threshold_m: RANSAC / refit inlier distance to the table plane, metres.
         ransac_iterations: plane hypotheses.
         ransac_samples: at most this many valid points take part in the plane fit.
-        min_height_m: a pixel belongs to the seed mask above this height over the table, metres.
+        min_height_m: a pixel belongs to the seed mask above this height over the table, metres, ...
+        height_noise_factor: ... or above this many times the RMS residual of the table plane fit, whichever
+            is larger (noisy sensors get a higher threshold automatically).
         max_height_m: ... and below this height (drops the robot arm reaching in from above), metres.
         min_area_px: regions (and final masks) smaller than this many pixels are dropped.
         open_radius_px: radius of the morphological opening of the seed mask, pixels (0 = none).
@@ -92,7 +94,8 @@ class DiscoveryConfig:
     plane_threshold_m: float = 0.005
     ransac_iterations: int = 128
     ransac_samples: int = 4000
-    min_height_m: float = 0.008
+    min_height_m: float = 0.004
+    height_noise_factor: float = 4.0
     max_height_m: float = 0.35
     min_area_px: int = 60
     open_radius_px: int = 1
@@ -101,7 +104,7 @@ class DiscoveryConfig:
     depth_jump_rel: float = 0.02
     split_by_color: bool = True
     color_split_distance: float = 20.0
-    color_min_fraction: float = 0.1
+    color_min_fraction: float = 0.04
     max_color_splits: int = 3
     min_fragment_fraction: float = 0.08
     refine: bool = True
@@ -110,7 +113,7 @@ class DiscoveryConfig:
     margin_frac: float = 0.25
     ring_px: int = 8
     core_erode_px: int = 3
-    table_background_m: float | None = 0.003
+    table_background_m: float | None = 0.002
     table_background_gap_px: int = 3
     grabcut_max_side: int = 160
     normal_image_height_m: float = 0.15
@@ -123,6 +126,7 @@ class DiscoveryConfig:
             "depth_jump_m",
             "color_split_distance",
             "normal_image_height_m",
+            "height_noise_factor",
         )
         for name in positive:
             v = getattr(self, name)
@@ -247,15 +251,20 @@ def _chroma_features(lab: np.ndarray) -> np.ndarray:
 
 
 def _two_means(x: np.ndarray, iterations: int = 12) -> tuple[np.ndarray, np.ndarray]:
-    """Deterministic 2-means (farthest-point initialisation). Returns (labels (N,) in {0,1}, centres (2, d))."""
-    c0 = x[np.argmax(np.linalg.norm(x - x.mean(axis=0), axis=1))]
-    c1 = x[np.argmax(np.linalg.norm(x - c0, axis=1))]
-    centres = np.stack([c0, c1])
-    lab = np.zeros(len(x), dtype=np.int64)
+    """Deterministic 2-means on (N, d) features.
+
+    Initialisation: the median, and the point at the 98th percentile of distance from it (robust to a few
+    outlying pixels). Returns (labels (N,) int64 in {0, 1}, centres (2, d)).
+    """
+    c0 = np.median(x, axis=0)
+    d0 = np.linalg.norm(x - c0, axis=1)
+    c1 = x[np.argsort(d0)[min(len(x) - 1, int(0.98 * len(x)))]]
+    centres = np.stack([c0, c1]).astype(np.float64)
+    lab = np.full(len(x), -1, dtype=np.int64)
     for _ in range(iterations):
         d = np.linalg.norm(x[:, None, :] - centres[None], axis=2)
         new = np.argmin(d, axis=1)
-        if np.array_equal(new, lab) and _ > 0:
+        if np.array_equal(new, lab):
             break
         lab = new
         for k in range(2):
@@ -342,8 +351,9 @@ class GrabCutDiscovery:
             max_samples=cfg.ransac_samples,
         )
         height = plane.height(points).astype(np.float32)
+        min_h = max(cfg.min_height_m, cfg.height_noise_factor * plane.rms_m)
         with np.errstate(invalid="ignore"):
-            seed = valid & (height > cfg.min_height_m) & (height < cfg.max_height_m)
+            seed = valid & (height > min_h) & (height < cfg.max_height_m)
         if cfg.hole_bridge_px > 0:  # holes (no depth) inside or at the edge of a region join it
             closed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_CLOSE, _disk(cfg.hole_bridge_px)).astype(bool)
             seed |= closed & ~valid
@@ -444,7 +454,7 @@ class GrabCutDiscovery:
             return [region]
         img = np.zeros(region.shape, dtype=np.uint8)
         img[region] = (assign + 1).astype(np.uint8)
-        img = cv2.medianBlur(img, 5)
+        img = cv2.medianBlur(img, 3)
         img[~region] = 0
         min_px = max(cfg.min_area_px, int(cfg.color_min_fraction * total))
         labels = np.zeros(region.shape, dtype=np.int32)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -191,9 +192,10 @@ def find_contacts_batch(
         res = client.rayTestBatch(flat_from[start:stop].tolist(), flat_to[start:stop].tolist())
         if len(res) != stop - start:
             raise GraspError(f"rayTestBatch returned {len(res)} results for {stop - start} rays")
-        for i, r in enumerate(res, start):
-            hit_body[i], frac[i] = r[0], r[2]
-            hit_pos[i], hit_nrm[i] = r[3], r[4]
+        hit_body[start:stop] = [r[0] for r in res]
+        frac[start:stop] = [r[2] for r in res]
+        hit_pos[start:stop] = [r[3] for r in res]
+        hit_nrm[start:stop] = [r[4] for r in res]
     shape = (S, 2, k)
     hit_body, frac = hit_body.reshape(shape), frac.reshape(shape)
     hit_pos, hit_nrm = hit_pos.reshape(shape + (3,)), hit_nrm.reshape(shape + (3,))
@@ -272,6 +274,10 @@ _DEVNULL_FD: int | None = None
 def _silence_c_stdout() -> Iterator[None]:
     """Discard what C code prints to stdout meanwhile (PyBullet warns 'TODO: dealloc' on removeCollisionShape)."""
     global _DEVNULL_FD
+    try:
+        sys.stdout.flush()  # Python's own buffer must not be written while fd 1 points at /dev/null
+    except (AttributeError, OSError, ValueError):
+        pass
     try:
         libc = ctypes.CDLL(None)
         libc.fflush(None)

@@ -6,10 +6,13 @@ force):
 * friction cone linearised by ``n_edges`` edges f_ij = n_i + μ (cos φ_j t1_i + sin φ_j t2_i),
   φ_j = 2πj / n_edges; wrench w_ij = (f_ij, λ (p_i − c) × f_ij) with λ = ``torque_scale`` (1 / the object's
   characteristic length, so that forces and torques are comparable);
-* soft fingers (Dex-Net ``soft_fingers: 1``): two more wrenches (0, ± λ μ r n_i) per contact — the torsional
-  friction a contact patch of effective radius r = ``torsion_radius`` resists about its normal. Without
-  them two contacts never resist a torque about the line through them, so every parallel-jaw grasp has
-  ε = 0 in 6-D.
+* soft fingers (Dex-Net ``soft_fingers: 1``): two more wrenches (n_i, λ (p_i − c) × n_i ± λ μ r n_i) per
+  contact — the unit normal force with the torsional friction moment μ r that a contact patch of effective
+  radius r = ``torsion_radius`` resists about its normal. Without them two contacts never resist a torque
+  about the line through them, so every parallel-jaw grasp has ε = 0 in 6-D. Because every primitive
+  wrench lies inside the true soft-finger cone, ε > 0 implies the antipodal force-closure condition
+  (Nguyen 1988); :func:`ferrari_canny` therefore returns 0 without building a hull when
+  :func:`force_closure` fails. Hulls grow with μ, so ε is non-decreasing in μ.
 
 ε is the distance from the origin to the nearest facet of the convex hull (``scipy.spatial.ConvexHull``)
 of all primitive wrenches (the L1 / "sum of normal forces ≤ 1" Ferrari–Canny metric); it is 0 when the
@@ -46,11 +49,19 @@ __all__ = [
     "force_closure",
     "characteristic_length",
     "evaluate_grasp",
+    "evaluate_grasps",
     "robust_ferrari_canny",
 ]
 
 DEFAULT_TORSION_RADIUS: float = 0.005
 """Effective contact-patch radius for soft-finger torsional friction, metres (Panda pad ≈ 2 × 1.8 cm)."""
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a (3,) × each row of b (M, 3) → (M, 3) (cheaper than np.cross for tiny arrays)."""
+    return np.column_stack(
+        [a[1] * b[:, 2] - a[2] * b[:, 1], a[2] * b[:, 0] - a[0] * b[:, 2], a[0] * b[:, 1] - a[1] * b[:, 0]]
+    )
 
 
 def _tangents(n: np.ndarray, ref: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -106,12 +117,14 @@ def contact_wrenches(
     rows = []
     for p, n in zip(contacts.points, contacts.normals):
         t1, t2 = _tangents(n, contacts.approach)
+        r = p - contacts.center
         forces = n[None, :] + mu * (cphi * t1[None, :] + sphi * t2[None, :])  # (n_edges, 3)
-        torques = torque_scale * np.cross(p - contacts.center, forces)
-        rows.append(np.hstack([forces, torques]))
+        rows.append(np.hstack([forces, torque_scale * _cross(r, forces)]))
         if soft_fingers:
+            # Torsional friction needs normal force: (n, λ (p − c) × n ± λ μ r n), as Dex-Net's soft fingers.
+            base = torque_scale * _cross(r, n[None, :])[0]
             tors = torque_scale * mu * torsion_radius * n
-            rows.append(np.array([[0.0, 0.0, 0.0, *tors], [0.0, 0.0, 0.0, *(-tors)]]))
+            rows.append(np.array([[*n, *(base + tors)], [*n, *(base - tors)]]))
     return np.vstack(rows)
 
 
@@ -153,7 +166,7 @@ def ferrari_canny(
         return 0.0
     if soft_fingers and len(contacts.points) == 2 and not force_closure(contacts, mu):
         # Two soft-finger contacts are in force closure iff the line between them lies strictly inside both
-        # (true) friction cones (Nguyen 1988); the linearised cones are inscribed, so ε = 0 without a hull.
+        # (true) friction cones (Nguyen 1988); the linearised cones are inner approximations, so ε = 0.
         return 0.0
     W = contact_wrenches(
         contacts, mu, torque_scale=torque_scale, n_edges=n_edges, soft_fingers=soft_fingers,
@@ -226,6 +239,84 @@ def _truncated_normal(rng: np.random.Generator, mean: float, std: float, size: i
     return np.clip(out, 0.0, 1.0)
 
 
+def evaluate_grasps(
+    client: Any,
+    body_id: int,
+    rotations: np.ndarray,
+    positions: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    n_samples: int = 10,
+    mu_mean: float = 0.5,
+    mu_std: float = 0.1,
+    trans_std: float = 0.0025,
+    rot_std: float = math.radians(3.0),
+    torque_scale: float | None = None,
+    open_width: float = PANDA_MAX_WIDTH,
+    n_edges: int = 8,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+    pad_rays: int = 3,
+) -> list[GraspQuality]:
+    """Labels of many grasps on one body, all ray casts (nominal + perturbed, every grasp) in one batch.
+
+    Grasp by grasp equal to :func:`evaluate_grasp` called in turn with the same generator: per grasp the
+    draws are the rotation vectors (n_samples, 3), then the translations (n_samples, 3), then the friction
+    coefficients (n_samples,).
+
+    Args:
+        client: PyBullet client holding the body.
+        body_id: target body unique id.
+        rotations: (N, 3, 3) TCP-to-world rotations (columns: x, y jaw, z approach).
+        positions: (N, 3) TCP positions, metres, world frame.
+        rng: source of the perturbations.
+        n_samples, mu_mean, mu_std, trans_std, rot_std, torque_scale, open_width, n_edges, soft_fingers,
+            torsion_radius, pad_rays: as :func:`evaluate_grasp`.
+
+    Returns:
+        N :class:`GraspQuality`, in input order.
+    """
+    R0 = np.asarray(rotations, dtype=np.float64)
+    P0 = np.asarray(positions, dtype=np.float64)
+    if R0.ndim != 3 or R0.shape[1:] != (3, 3) or P0.shape != (R0.shape[0], 3):
+        raise InputError(f"rotations/positions: expected (N, 3, 3) and (N, 3), found {R0.shape} and {P0.shape}")
+    if not isinstance(n_samples, int | np.integer) or n_samples < 1:
+        raise InputError(f"n_samples: expected an integer >= 1, found {n_samples!r}")
+    for name, val in (("mu_mean", mu_mean), ("mu_std", mu_std), ("trans_std", trans_std), ("rot_std", rot_std)):
+        if not (math.isfinite(val) and val >= 0):
+            raise InputError(f"{name}: expected a finite value >= 0, found {val}")
+    if not isinstance(rng, np.random.Generator):
+        raise InputError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
+    n, S = R0.shape[0], int(n_samples)
+    if n == 0:
+        return []
+    scale = torque_scale if torque_scale is not None else 1.0 / characteristic_length(client, body_id)
+    com = _body_com(client, body_id)
+    rots = np.empty((n, S + 1, 3, 3))
+    pos = np.empty((n, S + 1, 3))
+    mus = np.empty((n, S))
+    for i in range(n):
+        dR = Rotation.from_rotvec(rng.normal(0.0, rot_std, (S, 3))).as_matrix()  # (S, 3, 3)
+        dt = rng.normal(0.0, trans_std, (S, 3))
+        mus[i] = _truncated_normal(rng, mu_mean, mu_std, S) if mu_std > 0 else np.full(S, mu_mean)
+        rots[i, 0], pos[i, 0] = R0[i], P0[i]
+        rots[i, 1:] = dR @ R0[i][None]
+        pos[i, 1:] = com + (P0[i] - com) @ dR.transpose(0, 2, 1) + dt
+    contacts = find_contacts_batch(
+        client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), open_width=open_width, pad_rays=pad_rays
+    )
+    kw = {"torque_scale": scale, "n_edges": n_edges, "soft_fingers": soft_fingers, "torsion_radius": torsion_radius}
+    out = []
+    for i in range(n):
+        row = contacts[i * (S + 1) : (i + 1) * (S + 1)]
+        nominal = row[0]
+        eps0 = ferrari_canny(nominal, mu_mean, **kw)
+        fc0 = force_closure(nominal, mu_mean)
+        robust = float(np.mean([ferrari_canny(c, float(m), **kw) for c, m in zip(row[1:], mus[i])]))
+        out.append(GraspQuality(eps0, fc0, robust, nominal is not None))
+    return out
+
+
 def evaluate_grasp(
     client: Any,
     body_id: int,
@@ -239,7 +330,7 @@ def evaluate_grasp(
     rot_std: float = math.radians(3.0),
     torque_scale: float | None = None,
     open_width: float = PANDA_MAX_WIDTH,
-    n_edges: int = 4,
+    n_edges: int = 8,
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     pad_rays: int = 3,
@@ -258,38 +349,22 @@ def evaluate_grasp(
         rot_std: std of the rotation-vector perturbation per axis (about the object's COM), radians.
         torque_scale: 1/metres; default 1 / :func:`characteristic_length` of the body.
         open_width: jaw opening before closing, metres.
-        n_edges, soft_fingers, torsion_radius: wrench model (:func:`ferrari_canny`); 4 cone edges by
-            default here (a 6-D hull of 12 wrenches costs about a fifth of one with 20, and ε moves by a
-            few per cent), for dataset throughput.
-        pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`).
+        n_edges, soft_fingers, torsion_radius: wrench model (:func:`ferrari_canny`). ``n_edges=4`` makes
+            each hull about 5× cheaper, but its inscribed cone (half angle atan(μ cos 45°)) rejects contacts
+            that 8 edges (atan(μ cos 22.5°)) accept.
+        pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`); ray casts against
+            convex meshes cost ≈ 20 µs each, so ``pad_rays=2`` halves the ray time.
 
     Returns:
         :class:`GraspQuality`.
     """
     if pose.frame != "world":
         raise GraspError(f"evaluate_grasp: expected a world-frame pose, found frame {pose.frame!r}")
-    if not isinstance(n_samples, int | np.integer) or n_samples < 1:
-        raise InputError(f"n_samples: expected an integer >= 1, found {n_samples!r}")
-    for name, val in (("mu_mean", mu_mean), ("mu_std", mu_std), ("trans_std", trans_std), ("rot_std", rot_std)):
-        if not (math.isfinite(val) and val >= 0):
-            raise InputError(f"{name}: expected a finite value >= 0, found {val}")
-    if not isinstance(rng, np.random.Generator):
-        raise InputError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
-    scale = torque_scale if torque_scale is not None else 1.0 / characteristic_length(client, body_id)
-    com = _body_com(client, body_id)
-    R0, p0 = pose.rotation, pose.position
-    dR = Rotation.from_rotvec(rng.normal(0.0, rot_std, (n_samples, 3))).as_matrix()  # (S, 3, 3)
-    dt = rng.normal(0.0, trans_std, (n_samples, 3))
-    mus = _truncated_normal(rng, mu_mean, mu_std, n_samples) if mu_std > 0 else np.full(n_samples, mu_mean)
-    rotations = np.concatenate([R0[None], dR @ R0[None]], axis=0)
-    positions = np.concatenate([p0[None], com + (p0 - com) @ dR.transpose(0, 2, 1) + dt], axis=0)
-    contacts = find_contacts_batch(client, body_id, rotations, positions, open_width=open_width, pad_rays=pad_rays)
-    kw = {"torque_scale": scale, "n_edges": n_edges, "soft_fingers": soft_fingers, "torsion_radius": torsion_radius}
-    nominal = contacts[0]
-    eps0 = ferrari_canny(nominal, mu_mean, **kw)
-    fc0 = force_closure(nominal, mu_mean)
-    robust = float(np.mean([ferrari_canny(c, float(m), **kw) for c, m in zip(contacts[1:], mus)]))
-    return GraspQuality(eps0, fc0, robust, nominal is not None)
+    return evaluate_grasps(
+        client, body_id, pose.rotation[None], pose.position[None], rng, n_samples=n_samples, mu_mean=mu_mean,
+        mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, torque_scale=torque_scale, open_width=open_width,
+        n_edges=n_edges, soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays,
+    )[0]
 
 
 def robust_ferrari_canny(
@@ -305,7 +380,7 @@ def robust_ferrari_canny(
     rot_std: float = math.radians(3.0),
     torque_scale: float | None = None,
     open_width: float = PANDA_MAX_WIDTH,
-    n_edges: int = 4,
+    n_edges: int = 8,
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     pad_rays: int = 3,

@@ -48,7 +48,8 @@ def load_checkpoint(path: str | os.PathLike[str], *, map_location: str | torch.d
     try:
         ck = torch.load(path, map_location=map_location, weights_only=True)
     except (RuntimeError, EOFError, OSError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
-        raise CheckpointError(f"{path}: expected a torch checkpoint, found an unreadable/corrupted file: {exc}") from exc
+        msg = f"{path}: expected a torch checkpoint, found an unreadable/corrupted file: {exc}"
+        raise CheckpointError(msg) from exc
     if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
         found = ck.get("format") if isinstance(ck, dict) else type(ck).__name__
         raise CheckpointError(f"{path}: expected an rtg GQ-CNN checkpoint ({CHECKPOINT_FORMAT}), found {found!r}")

@@ -107,7 +107,9 @@ class GQCNNConfig:
         size = self.image_size
         for i, (k, ch, pool, _lrn) in enumerate(self.convs):
             if k < 1 or k % 2 == 0 or ch < 1 or pool < 1:
-                raise ConfigError(f"convs[{i}]: expected odd kernel >= 1, channels >= 1, pool >= 1, found {k, ch, pool}")
+                raise ConfigError(
+                    f"convs[{i}]: expected odd kernel >= 1, channels >= 1, pool >= 1, found {k, ch, pool}"
+                )
             if size % pool:
                 raise ConfigError(f"convs[{i}]: pool {pool} does not divide feature size {size}")
             size //= pool

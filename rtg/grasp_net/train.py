@@ -358,7 +358,9 @@ def train_model(
             logits = model(*norm.apply(im, z))
             loss = F.cross_entropy(logits, y, weight=weight)
             if not torch.isfinite(loss.detach()):
-                raise TrainingError(f"epoch {epoch + 1} step {step}: loss is {float(loss.detach())} (diverged; lower --lr)")
+                raise TrainingError(
+                    f"epoch {epoch + 1} step {step}: loss is {float(loss.detach())} (diverged; lower --lr)"
+                )
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()

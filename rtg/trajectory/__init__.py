@@ -22,6 +22,7 @@ from rtg.trajectory.costs import (
 from rtg.trajectory.demos import load_demo, load_demos, minimum_jerk, shipped_demos, synthesize_demos
 from rtg.trajectory.dmp import ImpedanceDMP
 from rtg.trajectory.dynamics import Dynamics, LinearDynamics
+from rtg.trajectory.execute import ExecuteConfig, ReachExecution, execute_reach
 from rtg.trajectory.ilqr import ILQR, ILQRConfig, ILQRResult, box_qp
 from rtg.trajectory.reaching import Obstacles, ReachConfig, ReachPlan, default_dmp, plan_reach
 from rtg.trajectory.types import Trajectory
@@ -32,6 +33,7 @@ __all__ = [
     "Cost",
     "CostDerivatives",
     "Dynamics",
+    "ExecuteConfig",
     "HalfSpaceCost",
     "ILQR",
     "ImpedanceDMP",
@@ -40,6 +42,7 @@ __all__ = [
     "LinearDynamics",
     "Obstacles",
     "ReachConfig",
+    "ReachExecution",
     "ReachPlan",
     "QuadraticCost",
     "SpeedLimitCost",
@@ -48,6 +51,7 @@ __all__ = [
     "Trajectory",
     "box_qp",
     "default_dmp",
+    "execute_reach",
     "plan_reach",
     "load_demo",
     "load_demos",

@@ -63,9 +63,8 @@ class CostDerivatives:
 
     @classmethod
     def zeros(cls, T: int, nx: int, nu: int) -> CostDerivatives:
-        return cls(
-            np.zeros((T + 1, nx)), np.zeros((T, nu)), np.zeros((T + 1, nx, nx)), np.zeros((T, nu, nu)), np.zeros((T, nu, nx))
-        )
+        z = np.zeros
+        return cls(z((T + 1, nx)), z((T, nu)), z((T + 1, nx, nx)), z((T, nu, nu)), z((T, nu, nx)))
 
     def __iadd__(self, other: CostDerivatives) -> CostDerivatives:
         self.l_x += other.l_x
@@ -205,10 +204,13 @@ class QuadraticCost(Cost):
     def value(self, X: np.ndarray, U: np.ndarray) -> np.ndarray | float:
         self._check(X, U)
         dx, du = self._residuals(X, U)
-        Q = self.Q
-        run_x = np.einsum("...ti,...tij,...tj->...", dx[..., :-1, :], Q if Q.ndim == 3 else Q[None], dx[..., :-1, :])
-        run_u = np.einsum("...ti,...tij,...tj->...", du, self.R if self.R.ndim == 3 else self.R[None], du)
-        term = np.einsum("...i,ij,...j->...", dx[..., -1, :], self.Qf, dx[..., -1, :])
+        dxr = dx[..., :-1, :]
+        Qdx = dxr @ self.Q if self.Q.ndim == 2 else np.einsum("tij,...tj->...ti", self.Q, dxr)
+        Rdu = du @ self.R if self.R.ndim == 2 else np.einsum("tij,...tj->...ti", self.R, du)
+        run_x = np.sum(Qdx * dxr, axis=(-1, -2))
+        run_u = np.sum(Rdu * du, axis=(-1, -2))
+        xT = dx[..., -1, :]
+        term = np.sum((xT @ self.Qf) * xT, axis=-1)
         out = 0.5 * (run_x + run_u + term)
         return float(out) if np.ndim(out) == 0 else out
 

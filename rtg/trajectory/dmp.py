@@ -36,16 +36,34 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg import expm
-
 from rtg.errors import ConfigError, TrajectoryError
 from rtg.trajectory.dynamics import LinearDynamics
 from rtg.trajectory.rotations import slerp
 from rtg.trajectory.types import Trajectory
 
-__all__ = ["ImpedanceDMP", "reach_frame", "validate_demo"]
+__all__ = ["ImpedanceDMP", "expm_small", "reach_frame", "validate_demo"]
 
 _UP = np.array([0.0, 0.0, 1.0])
+
+
+def expm_small(A: np.ndarray, terms: int = 18) -> np.ndarray:
+    """Matrix exponential of a small square matrix by scaling and squaring of its Taylor series.
+
+    (scipy.linalg.expm costs milliseconds per call on a 3 × 3 matrix; this costs microseconds.) The matrix
+    is scaled to a 1-norm ≤ 0.5, where 18 Taylor terms are exact to double precision, then squared back.
+    """
+    A = np.asarray(A, dtype=np.float64)
+    norm = float(np.abs(A).sum(axis=0).max())
+    s = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0 else 0
+    B = A / (2.0**s)
+    E = np.eye(A.shape[0])
+    term = np.eye(A.shape[0])
+    for k in range(1, terms + 1):
+        term = term @ B / k
+        E = E + term
+    for _ in range(s):
+        E = E @ E
+    return E
 
 
 def reach_frame(d: np.ndarray) -> np.ndarray:
@@ -70,7 +88,9 @@ def validate_demo(i: int, demo: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarr
     t = np.asarray(t, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     if t.ndim != 1 or x.ndim != 2 or x.shape != (t.shape[0], 3):
-        raise TrajectoryError(f"demos[{i}]: expected t (T,) and x (T, 3) with the same T, found {t.shape} and {x.shape}")
+        raise TrajectoryError(
+            f"demos[{i}]: expected t (T,) and x (T, 3) with the same T, found {t.shape} and {x.shape}"
+        )
     if t.shape[0] < 3:
         raise TrajectoryError(f"demos[{i}]: expected at least 3 samples, found {t.shape[0]}")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
@@ -134,7 +154,9 @@ class ImpedanceDMP:
     def impedance(self, tau: float) -> tuple[float, float, float]:
         """(M, C, K) = (τ², α_z τ, α_z β_z) for duration τ > 0, s."""
         if not (np.isfinite(tau) and tau > 0):
-            raise TrajectoryError(f"ImpedanceDMP duration: expected a finite value > 0 s, found {tau!r} (M = τ² singular)")
+            raise TrajectoryError(
+                f"ImpedanceDMP duration: expected a finite value > 0 s, found {tau!r} (M = τ² singular)"
+            )
         return tau * tau, self.alpha_z * tau, self.stiffness
 
     def phase(self, t: np.ndarray, tau: float) -> np.ndarray:
@@ -230,12 +252,14 @@ class ImpedanceDMP:
         aug = np.zeros((3, 3))
         aug[:2, :2] = Ac
         aug[:2, 2:] = Bc
-        E = expm(aug * dt)
+        E = expm_small(aug * dt)
         Ad1, Bd1 = E[:2, :2], E[:2, 2:]
         I3 = np.eye(3)
         return np.kron(Ad1, I3), np.kron(Bd1, I3)
 
-    def _check_reach(self, x0: np.ndarray, goal: np.ndarray, duration: float, dt: float) -> tuple[np.ndarray, np.ndarray, int]:
+    def _check_reach(
+        self, x0: np.ndarray, goal: np.ndarray, duration: float, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, int]:
         x0 = np.asarray(x0, dtype=np.float64)
         goal = np.asarray(goal, dtype=np.float64)
         for name, v in (("x0", x0), ("goal", goal)):

@@ -182,6 +182,14 @@ class LinearDynamics(Dynamics):
         # Vectorise the input part over the horizon: d_t = B_t u_t + c_t; the recursion is then one product.
         D = np.einsum("tij,...tj->...ti", self._stack(self.B, T), U) + self._stack(self.c, T)
         AT = self._stack(self._AT, T)
+        if U.ndim == 2:  # one trajectory: the lean loop
+            X = np.empty((T + 1, self.nx))
+            X[0] = x0
+            rows = list(X)
+            for t in range(T):
+                np.matmul(rows[t], AT[t], out=rows[t + 1])
+                rows[t + 1] += D[t]
+            return X
         X = np.empty(U.shape[:-2] + (T + 1, self.nx))
         X[..., 0, :] = x0
         for t in range(T):

@@ -6,7 +6,9 @@ One iteration:
    the nominal trajectory, **vectorised over the horizon**;
 2. the backward Riccati sweep, the only sequential part. It works on augmented matrices
    z = [δx, 1, δu] so that one step is: Q_t = L_t + F_tᵀ V_{t+1} F_t (two small products into a preallocated
-   buffer), one linear solve for the gains, and one value update. With μ = 0 and no control box the value
+   buffer), one LAPACK Cholesky solve (``dposv``, whose status is also the positive-definiteness test) for
+   the gains, and one value update; the per-step views are built once per solver, so the loop does no
+   indexing. With μ = 0 and no control box the value
    update is the Schur complement V = Q_{x1,x1} − Q_{x1,u} Q_uu⁻¹ Q_{u,x1}; with μ > 0 it is Tassa's
    V = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK with the unregularised Q and gains from Q_uu + μ f_uᵀf_u,
    Q_ux + μ f_uᵀf_x (regularisation of V_xx, Tassa 2012 eq. 10);
@@ -35,6 +37,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg.lapack import dposv as _dposv
+from scipy.linalg.lapack import dpotrf as _dpotrf
 
 from rtg.errors import ConfigError, TrajectoryError
 from rtg.trajectory.costs import Cost
@@ -229,6 +233,13 @@ class ILQR:
         self._G = np.empty((T, nu, n1))
         self._E = np.zeros((T, nu, nz))  # μ-regularisation direction: [f_uᵀf_x, 0, f_uᵀf_u]
         self._VT = np.zeros((n1, n1))
+        self._Ft = np.zeros((T, nz, n1))
+        F, L, Q, Ft = self._F, self._L, self._Q, self._Ft
+        # Per-step views into the work arrays, built once: the lean loop does no indexing or slicing.
+        self._steps = [
+            (Ft[t], F[t], L[t], Q[t], Q[t, n1:, n1:], Q[t, n1:, :n1], Q[t, :n1, n1:], Q[t, :n1, :n1], self._G[t])
+            for t in range(T - 1, -1, -1)
+        ]
 
     # ------------------------------------------------------------------ helpers
     def _validate(self, x0: np.ndarray, U0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -269,51 +280,56 @@ class ILQR:
         self._VT[ix, ix] = d.l_xx[-1]
         self._VT[ix, nx] = d.l_x[-1]
         self._VT[nx, ix] = d.l_x[-1]
-        self._Ft = np.ascontiguousarray(np.swapaxes(F, 1, 2))
+        np.copyto(self._Ft, np.swapaxes(F, 1, 2))
 
     def _backward(self, mu: float, U: np.ndarray, k_prev: np.ndarray | None) -> bool:
-        """Riccati sweep at the current linearisation; fills self._G (gains) and self._Q. False on failure."""
-        nx, nu, T = self.dynamics.nx, self.dynamics.nu, self.horizon
+        """Riccati sweep at the current linearisation; fills self._G (gains) and self._Q. False on failure.
+
+        Q_uu (regularised) is factorised by LAPACK ``dposv`` (Cholesky solve), whose status doubles as the
+        positive-definiteness test: the sweep stops at the first step where it fails.
+        """
+        nx = self.dynamics.nx
         n1 = nx + 1
         L, F, Ft, Q, G, E = self._L, self._F, self._Ft, self._Q, self._G, self._E
         V = self._VT.copy()
-        solve, matmul = np.linalg.solve, np.matmul
-        try:
-            if mu == 0.0 and self.u_min is None:
-                for t in range(T - 1, -1, -1):
-                    Qt = Q[t]
-                    matmul(Ft[t] @ V, F[t], out=Qt)
-                    Qt += L[t]
-                    Gt = solve(Qt[n1:, n1:], Qt[n1:, :n1])
-                    G[t] = Gt
-                    V = Qt[:n1, :n1] - Qt[:n1, n1:] @ Gt
-            else:
-                Eu, Ex = E[:, :, nx + 1 :], E[:, :, :n1]
-                for t in range(T - 1, -1, -1):
-                    Qt = Q[t]
-                    matmul(Ft[t] @ V, F[t], out=Qt)
-                    Qt += L[t]
-                    Quu, Qux1 = Qt[n1:, n1:], Qt[n1:, :n1]
-                    Quu_r = Quu + mu * Eu[t]
-                    Qux1_r = Qux1 + mu * Ex[t]
-                    if self.u_min is None:
-                        Gt = solve(Quu_r, Qux1_r)
-                    else:
+        matmul, posv = np.matmul, _dposv
+        if mu == 0.0 and self.u_min is None:
+            for Ftt, Fft, Lt, Qt, Quu, Qux1, Qx1u, Q11, Gt_out in self._steps:
+                matmul(Ftt @ V, Fft, out=Qt)
+                Qt += Lt
+                _, Gt, info = posv(Quu, Qux1)
+                if info != 0:
+                    return False
+                Gt_out[...] = Gt
+                V = Q11 - Qx1u @ Gt
+        else:
+            Eu, Ex = E[:, :, nx + 1 :], E[:, :, :n1]
+            for t in range(self.horizon - 1, -1, -1):
+                Qt = Q[t]
+                matmul(Ft[t] @ V, F[t], out=Qt)
+                Qt += L[t]
+                Quu, Qux1 = Qt[n1:, n1:], Qt[n1:, :n1]
+                Quu_r = Quu + mu * Eu[t]
+                Qux1_r = Qux1 + mu * Ex[t]
+                if self.u_min is None:
+                    _, Gt, info = posv(Quu_r, Qux1_r)
+                    if info != 0:
+                        return False
+                else:
+                    if _dpotrf(Quu_r)[1] != 0:
+                        return False
+                    try:
                         Gt = self._box_gains(Quu_r, Qux1_r, U[t], None if k_prev is None else k_prev[t])
-                    G[t] = Gt
-                    KK = -Gt
-                    W = Quu @ KK + Qux1
-                    V = Qt[:n1, :n1] + KK.T @ W + Qt[:n1, n1:] @ KK
-                    V = 0.5 * (V + V.T)
-        except np.linalg.LinAlgError:
-            return False
-        if not (np.all(np.isfinite(G)) and np.all(np.isfinite(V))):
-            return False
-        try:  # positive definiteness of every (regularised) Q_uu, checked once for the whole horizon
-            np.linalg.cholesky(Q[:, n1:, n1:] + mu * E[:, :, nx + 1 :])
-        except np.linalg.LinAlgError:
-            return False
-        return True
+                    except np.linalg.LinAlgError:
+                        return False
+                G[t] = Gt
+                KK = -Gt
+                W = Quu @ KK + Qux1
+                V = Qt[:n1, :n1] + KK.T @ W + Qux1.T @ KK
+                V = 0.5 * (V + V.T)
+            if not np.all(np.isfinite(V)):
+                return False
+        return bool(np.all(np.isfinite(G)) and np.all(np.isfinite(V)))
 
     def _box_gains(self, Quu: np.ndarray, Qux1: np.ndarray, u: np.ndarray, k0: np.ndarray | None) -> np.ndarray:
         nx = Qux1.shape[1] - 1

@@ -70,7 +70,8 @@ class Obstacles:
             object.__setattr__(self, name, a)
         if self.centres.shape[0] != self.radii.shape[0]:
             raise TrajectoryError(
-                f"Obstacles: expected one radius per centre, found {self.centres.shape[0]} centres, {self.radii.shape[0]} radii"
+                f"Obstacles: expected one radius per centre, found {self.centres.shape[0]} centres, "
+                f"{self.radii.shape[0]} radii"
             )
         if self.box_lo.shape != self.box_hi.shape:
             raise TrajectoryError(f"Obstacles: box_lo {self.box_lo.shape} and box_hi {self.box_hi.shape} differ")

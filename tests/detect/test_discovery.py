@@ -220,3 +220,36 @@ def test_property_random_separated_objects(specs, seed):
         assert best_iou(g, dets) >= 0.9
         d = max(dets, key=lambda d: np.logical_and(g, d.mask).sum())
         assert d.height_m == pytest.approx(specs[i][1], abs=0.004)
+
+
+def test_downsampled_grabcut_keeps_iou():
+    """A 640x480 frame refined on ROIs shrunk to at most 48 px keeps IoU >= 0.95 against the exact masks."""
+    fr = render_scene(SyntheticScene(shapes=SEPARATE, width=640, height=480, f=525.0))
+    full = GrabCutDiscovery().discover(fr.rgb, fr.depth, fr.K, rng=0)
+    small = GrabCutDiscovery(DiscoveryConfig(grabcut_max_side=48)).discover(fr.rgb, fr.depth, fr.K, rng=0)
+    for g in gt_masks(fr, 3):
+        assert best_iou(g, full) >= 0.98
+        assert best_iou(g, small) >= 0.95
+
+
+def test_noise_raises_the_height_threshold(separate_scene):
+    scene, _ = separate_scene
+    fr = render_scene(scene, noise_std=0.002, rng=np.random.default_rng(4))
+    r = GrabCutDiscovery().run(fr.rgb, fr.depth, fr.K, rng=0)
+    assert r.plane.rms_m == pytest.approx(0.002, rel=0.35)  # inliers within 5 mm: slightly under sigma
+    assert len(r.detections) == 3  # table noise (up to ~4 sigma) does not become objects
+    for g in gt_masks(fr, 3):
+        assert best_iou(g, r.detections) >= 0.9
+
+
+def test_three_touching_colours_split():
+    shapes = (
+        Box((-0.04, 0.0), (0.04, 0.05, 0.05), 0.0, PALETTE["red"]),
+        Box((0.0, 0.0), (0.04, 0.05, 0.05), 0.0, PALETTE["green"]),
+        Box((0.04, 0.0), (0.04, 0.05, 0.05), 0.0, PALETTE["blue"]),
+    )
+    fr = render_scene(SyntheticScene(shapes=shapes))
+    dets = GrabCutDiscovery().discover(fr.rgb, fr.depth, fr.K, rng=0)
+    assert sorted(d.color for d in dets) == ["blue", "green", "red"]
+    for g in gt_masks(fr, 3):
+        assert best_iou(g, dets) >= 0.9

@@ -9,7 +9,7 @@ import pytest
 
 from rtg.errors import ConfigError, InputError
 from rtg.grasp.antipodal import AntipodalConfig, depth_edges, sample_antipodal
-from rtg.grasp.types import wrap_angle
+from rtg.grasp.types import FINGER_TIP_Z, wrap_angle
 
 K = np.array([[525.0, 0.0, 319.5], [0.0, 525.0, 239.5], [0.0, 0.0, 1.0]])
 H, W = 480, 640
@@ -121,7 +121,7 @@ def test_holes_do_not_create_grasps_or_errors() -> None:
 @pytest.mark.parametrize(
     "kwargs",
     [{"friction_coef": -0.1}, {"max_width": 0.1}, {"depth_offset_max": 0.001}, {"seeds_per_grasp": 0},
-     {"depth_grad_thresh": float("nan")}],
+     {"depth_grad_thresh": float("nan")}, {"finger_clearance": -0.001}, {"gripper_width": 0.2}],
 )
 def test_config_validation(kwargs: dict) -> None:
     with pytest.raises(ConfigError, match=next(iter(kwargs))):
@@ -135,3 +135,29 @@ def test_bad_arguments() -> None:
     with pytest.raises(InputError, match="rng"):
         sample_antipodal(depth, K, 0, 5)  # type: ignore[arg-type]
     assert sample_antipodal(depth, K, np.random.default_rng(0), 0).shape == (0, 4)
+
+
+def test_finger_clearance_keeps_fingertips_above_the_table() -> None:
+    depth = _scene([BOX])
+    g = sample_antipodal(depth, K, np.random.default_rng(8), 60)
+    assert len(g) > 20
+    cfg = AntipodalConfig()
+    assert np.all(g[:, 2] + FINGER_TIP_Z + cfg.finger_clearance <= TABLE + 1e-6)
+    # Without the check the Dex-Net range (up to 5 cm below the 5 cm tall box top) reaches the table.
+    plain = sample_antipodal(depth, K, np.random.default_rng(8), 60, config=AntipodalConfig(finger_clearance=None))
+    assert np.any(plain[:, 2] + FINGER_TIP_Z > TABLE)
+
+
+def test_finger_clearance_drops_too_flat_objects_and_blocked_sides() -> None:
+    flat = np.full((H, W), TABLE, np.float32)
+    r0, r1, c0, c1 = BOX
+    flat[r0:r1, c0:c1] = TABLE - 0.01  # 1 cm tall: no room for 0.5 cm depth + 0.74 cm tip + 0.2 cm clearance
+    assert sample_antipodal(flat, K, np.random.default_rng(0), 20).shape == (0, 4)
+    assert len(sample_antipodal(flat, K, np.random.default_rng(0), 20, config=AntipodalConfig(finger_clearance=None)))
+    # A taller neighbour 1 cm to the right of the box blocks the finger sweeping in along u (θ ≈ 0),
+    # so only grasps across the other pair of faces remain.
+    depth = _scene([BOX])
+    depth[r0 - 20 : r1 + 20, c1 + 8 : c1 + 30] = TOP - 0.05
+    g = sample_antipodal(depth, K, np.random.default_rng(0), 40, mask=_box_mask(*BOX))
+    assert len(g) > 0
+    assert np.all(np.abs(np.abs(g[:, 3]) - np.pi / 2) <= math.atan(0.6) + 0.05)

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, TABLE_TOP, WIDE_C, Scene
 from scipy.spatial.transform import Rotation
 
 from rtg.errors import GraspError, InputError
 from rtg.grasp.contacts import Contacts, find_contacts, find_contacts_batch, gripper_collides, pad_ray_offsets
 from rtg.grasp.types import FINGER_LENGTH, FINGER_TIP_Z, GripperPose
+
+from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, TABLE_TOP, WIDE_C, Scene
 
 TOP_DOWN = [1.0, 0.0, 0.0, 0.0]  # approach -z, jaws along world y (up to sign)
 

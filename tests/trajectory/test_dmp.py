@@ -116,6 +116,16 @@ def test_generate_matches_continuous_ode(demos):
     np.testing.assert_allclose(traj.x[::10], sol.y[:3].T, atol=2e-4)
 
 
+def test_expm_small_matches_scipy(rng):
+    from scipy.linalg import expm
+
+    from rtg.trajectory.dmp import expm_small
+
+    for scale in (1e-3, 0.3, 5.0, 60.0):
+        A = scale * rng.normal(size=(3, 3))
+        np.testing.assert_allclose(expm_small(A), expm(A), rtol=1e-11, atol=1e-13)
+
+
 def test_shipped_demos_load_and_fit():
     demos = shipped_demos()
     assert len(demos) == 10

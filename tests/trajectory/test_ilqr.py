@@ -143,8 +143,10 @@ def test_pendulum_jacobians_match_finite_differences(rng):
         for i in range(2):
             e = np.zeros(2)
             e[i] = h
-            np.testing.assert_allclose(fx[t, :, i], (pend.step(X[t] + e, U[t], t) - pend.step(X[t] - e, U[t], t)) / (2 * h), atol=1e-7)
-        np.testing.assert_allclose(fu[t, :, 0], (pend.step(X[t], U[t] + h, t) - pend.step(X[t], U[t] - h, t)) / (2 * h), atol=1e-7)
+            fd = (pend.step(X[t] + e, U[t], t) - pend.step(X[t] - e, U[t], t)) / (2 * h)
+            np.testing.assert_allclose(fx[t, :, i], fd, atol=1e-7)
+        fd_u = (pend.step(X[t], U[t] + h, t) - pend.step(X[t], U[t] - h, t)) / (2 * h)
+        np.testing.assert_allclose(fu[t, :, 0], fd_u, atol=1e-7)
 
 
 def test_box_limits_match_bounded_reference(rng):
@@ -156,8 +158,14 @@ def test_box_limits_match_bounded_reference(rng):
     assert np.all(np.abs(res.U) <= lim + 1e-12)
     assert np.any(np.abs(res.U) > lim - 1e-6)  # the box is active
     H, g = _condensed(dyn, cost, x0, T)
-    ref = minimize(lambda u: 0.5 * u @ H @ u + g @ u, np.zeros(T * 3), jac=lambda u: H @ u + g,
-                   method="L-BFGS-B", bounds=[(-lim, lim)] * (T * 3), options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000})
+    ref = minimize(
+        lambda u: 0.5 * u @ H @ u + g @ u,
+        np.zeros(T * 3),
+        jac=lambda u: H @ u + g,
+        method="L-BFGS-B",
+        bounds=[(-lim, lim)] * (T * 3),
+        options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000},
+    )
     const = cost.value(dyn.rollout(x0, np.zeros((T, 3))), np.zeros((T, 3)))
     assert res.cost == pytest.approx(ref.fun + const, rel=1e-6)
     assert res.converged
@@ -170,8 +178,11 @@ def test_box_qp_against_bounded_reference(rng):
         g = 3 * rng.normal(size=4)
         lo, hi = -np.ones(4), np.ones(4)
         x, free = box_qp(H, g, lo, hi, np.zeros(4))
-        ref = minimize(lambda u: 0.5 * u @ H @ u + g @ u, np.zeros(4), jac=lambda u: H @ u + g, method="L-BFGS-B",
-                       bounds=[(-1, 1)] * 4, options={"ftol": 1e-15, "gtol": 1e-12})
+        def f(u, H=H, g=g):
+            return 0.5 * u @ H @ u + g @ u, H @ u + g
+
+        ref = minimize(f, np.zeros(4), jac=True, method="L-BFGS-B", bounds=[(-1, 1)] * 4,
+                       options={"ftol": 1e-15, "gtol": 1e-12})
         assert 0.5 * x @ H @ x + g @ x <= ref.fun + 1e-9
         assert np.all(free == ((x > lo + 1e-9) & (x < hi - 1e-9)) | free)
 
@@ -233,9 +244,11 @@ def test_bad_input(rng):
     with pytest.raises(TrajectoryError, match="length"):
         LinearDynamics(np.zeros((10, 6, 6)), np.zeros((9, 6, 3)))
     with pytest.raises(TrajectoryError, match="exceeds"):
-        ILQR(LinearDynamics(np.zeros((10, 2, 2)), np.zeros((10, 2, 1))), QuadraticCost(np.eye(2), np.eye(1), np.eye(2)), 11)
+        small = QuadraticCost(np.eye(2), np.eye(1), np.eye(2))
+        ILQR(LinearDynamics(np.zeros((10, 2, 2)), np.zeros((10, 2, 1))), small, 11)
     with pytest.raises(TrajectoryError, match="not finite"):
-        ILQR(LinearDynamics(1e200 * np.eye(2), np.ones((2, 1))), QuadraticCost(np.eye(2), np.eye(1), np.eye(2)), 5).solve(np.ones(2))
+        unstable = LinearDynamics(1e200 * np.eye(2), np.ones((2, 1)))
+        ILQR(unstable, QuadraticCost(np.eye(2), np.eye(1), np.eye(2)), 5).solve(np.ones(2))
     with pytest.raises(ConfigError, match="mu_factor"):
         ILQRConfig(mu_factor=1.0)
     with pytest.raises(ConfigError, match="alphas"):

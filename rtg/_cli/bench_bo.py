@@ -1,0 +1,68 @@
+"""``rtg bench bo``: the seed paper's grasp-search benchmark (trials to 20 / 10 / 5 % of the optimum).
+
+JSON (``--json PATH``):
+
+* ``results[dims][object][method]["trials_to"][level]`` = ``{"median", "q1", "q3", "n_seeds", "n_reached"}``,
+  dims ``"2"``/``"4"``, level ``"20"``/``"10"``/``"5"``; a run that never reaches a level counts as budget + 1;
+* ``results[dims][object]["optimum"]``: ``y_star``, ``y_grid``, ``x_grid``, ``grid_points``, ``optimum_source``;
+* ``results[dims][object][method]``: also ``curve_median`` (median best-so-far / y* per trial),
+  ``final_median``, ``seconds``;
+* ``overhead``: ms per iteration (GP fit + acquisition) at 100 observations in 4-D, BLAS on one thread;
+* ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
+
+__all__ = ["add_arguments", "run"]
+
+
+def _csv(s: str) -> tuple[str, ...]:
+    return tuple(x.strip() for x in s.split(",") if x.strip())
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = __doc__
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--objects", type=_csv, default=PRIMITIVES,
+                        help="comma-separated primitives (default: all six)")
+    parser.add_argument("--methods", type=_csv, default=("ucb", "ei", "random", "cem"),
+                        help=f"comma-separated methods from {sorted(BENCH_METHODS)}")
+    parser.add_argument("--repeats", type=int, default=20, help="seeds per object and method (default 20)")
+    parser.add_argument("--budget", type=int, default=60, help="trials per search (default 60)")
+    parser.add_argument("--dims", type=_csv, default=("2",), help="'2', '4' or '2,4' (default 2)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
+    parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
+                      budget=args.budget, dims=tuple(args.dims), seed=args.seed)
+    t0 = time.perf_counter()
+    out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out)
+    if not args.no_overhead:
+        out["overhead"] = measure_overhead()
+    out["wall_seconds"] = time.perf_counter() - t0
+    for dims, objs in out["results"].items():
+        print(f"{dims}-D  trials to 20/10/5 % (median [q1, q3]; reached/seeds)")
+        for obj, e in objs.items():
+            for m in cfg.methods:
+                tt = e[m]["trials_to"]
+                cells = "  ".join(f"{tt[lv]['median']:5.1f} [{tt[lv]['q1']:.0f},{tt[lv]['q3']:.0f}] "
+                                  f"{tt[lv]['n_reached']}/{tt[lv]['n_seeds']}" for lv in ("20", "10", "5"))
+                print(f"  {obj:<11} {m:<7} {cells}")
+    if "overhead" in out:
+        o = out["overhead"]
+        print(f"overhead at {o['n_obs']} obs, {o['d']}-D: ucb {o['ucb']['ms_per_iter']:.1f} ms/iter, "
+              f"ei {o['ei']['ms_per_iter']:.1f} ms/iter")
+    if args.json is not None:
+        save_json(out, args.json)
+    return 0

@@ -1,0 +1,43 @@
+"""``rtg bench net --json PATH``: GQ-CNN inference/training speed against this CPU's plain-conv FLOP/s.
+
+JSON keys: threads, torch, infer_batch, train_batch, conv_limit_gflops, models ({arch: params,
+flops_per_grasp, grasps_per_s, inference_gflops, inference_ratio, samples_per_s, train_gflops, train_ratio}),
+lrn (fast vs torch LRN: fast_forward_s, torch_forward_s, speedup_forward, fast_fwd_bwd_s, torch_fwd_bwd_s,
+speedup_fwd_bwd, conv5x5_forward_s, fast_over_conv, torch_over_conv).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = __doc__
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--json", metavar="PATH", required=True)
+    parser.add_argument("--arch", action="append", default=None, help="repeatable; default gqcnn-2.0 and gqcnn-cpu")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--infer-batch", type=int, default=256)
+    parser.add_argument("--repeats", type=int, default=5)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rtg.grasp_net.benchmark import bench_net
+
+    res = bench_net(archs=tuple(args.arch or ("gqcnn-2.0", "gqcnn-cpu")), threads=args.threads,
+                    infer_batch=args.infer_batch, repeats=args.repeats)
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(res, indent=2))
+    os.replace(tmp, out)
+    print(f"conv limit {res['conv_limit_gflops']:.1f} GFLOP/s ({res['threads']} threads)")
+    for name, m in res["models"].items():
+        print(f"  {name:<15} {m['grasps_per_s']:>9.0f} grasps/s ({m['inference_ratio']:.2f} of limit)  "
+              f"train {m['samples_per_s']:>8.0f} samples/s ({m['train_ratio']:.2f})")
+    lrn = res["lrn"]
+    print(f"  LRN fast vs torch: forward x{lrn['speedup_forward']:.2f}, forward+backward x{lrn['speedup_fwd_bwd']:.2f}")
+    return 0

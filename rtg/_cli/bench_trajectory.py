@@ -1,0 +1,64 @@
+"""``rtg bench trajectory``: compare trajectory generators and optimisers (see rtg.trajectory.benchmark)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+JSON_KEYS = """JSON keys:
+  config, reach_config                 the settings used (reach duration, dt, horizon)
+  generators.{no_obstacle,obstacle}.{plain_dmp,dmp_ilqr,min_jerk}
+      <metric>_mean / <metric>_max     over the reaches, for path_length (m), peak_jerk, mean_jerk (m/s^3),
+                                       final_error (m), obstacle_penetration, table_penetration (m),
+                                       speed_excess (m/s), planning_time_ms; violation_rate (fraction)
+      dmp_ilqr.ms_per_iteration_median / _max   iLQR ms per iteration with the constraint costs
+                                       (solve time / backward passes; one = linearise + Riccati + line search)
+  optimisers.lqr.{ilqr,ilqr_mu0,shooting_lbfgsb}.{time_ms,iterations,cost,...}   LQR, horizon 200, 6-D/3-D
+  optimisers.lqr.crocoddyl.{SolverDDP,SolverFDDP}.{time_ms,iterations,cost}       null without crocoddyl
+  optimisers.lqr.ratio_ilqr_over_crocoddyl_ddp (and _mu0, _fddp)                    same-run time ratios
+  optimisers.constrained.*_median      iLQR vs shooting on the obstacle reaches: cost, ms, iterations
+  sim_reaches.{n,success_rate,position_error_m_max,rotation_error_deg_max,table_contacts}
+                                       closed-loop reaches on the simulated Panda (with --sim-reaches N)
+  plots                                PNG paths (with --plots)"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = JSON_KEYS
+    parser.add_argument("--json", metavar="PATH", help="write the report here")
+    parser.add_argument("--n-reaches", type=int, default=20, help="random reaches per condition (default 20)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=5, help="timed solves per optimiser (median)")
+    parser.add_argument("--horizon", type=int, default=200, help="LQR comparison horizon (default 200)")
+    parser.add_argument("--no-crocoddyl", action="store_true", help="skip Crocoddyl even when importable")
+    parser.add_argument("--plots", metavar="DIR", help="write PNG plots into DIR")
+    parser.add_argument(
+        "--sim-reaches", type=int, default=0, help="closed-loop reaches on the simulated Panda (0: skip)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from rtg.trajectory.benchmark import TrajectoryBenchConfig, run_benchmark, write_json
+
+    cfg = TrajectoryBenchConfig(
+        n_reaches=args.n_reaches,
+        seed=args.seed,
+        repeats=args.repeats,
+        lqr_horizon=args.horizon,
+        use_crocoddyl=not args.no_crocoddyl,
+        plot_dir=args.plots,
+        sim_reaches=args.sim_reaches,
+    )
+    report = run_benchmark(cfg)
+    if args.json:
+        write_json(report, args.json)
+    lqr = report["optimisers"]["lqr"]
+    summary = {
+        "ilqr_ms": lqr["ilqr"]["time_ms"],
+        "crocoddyl_ddp_ms": (lqr["crocoddyl"] or {}).get("SolverDDP", {}).get("time_ms"),
+        "ratio_ilqr_over_crocoddyl_ddp": lqr.get("ratio_ilqr_over_crocoddyl_ddp"),
+        "ms_per_iteration_constrained": report["generators"]["obstacle"]["dmp_ilqr"]["ms_per_iteration_median"],
+        "sim_success_rate": report.get("sim_reaches", {}).get("success_rate"),
+    }
+    print(json.dumps(summary, indent=2))
+    return 0

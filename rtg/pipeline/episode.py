@@ -1,0 +1,271 @@
+"""One reach-to-grasp episode, stage by stage: the only place that knows the order of the stages.
+
+scene (seeded) → capture → discover + select the queried object → GQ-CNN + search inside its mask →
+6-D grasp pose and pre-grasp pose → iLQR-optimised impedance-DMP reach avoiding the other objects →
+approach, close, lift, hold → :class:`EpisodeResult`. A failed stage ends the episode with its reason;
+an exception inside a stage is reported as that stage's failure, never raised out of the run.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import traceback
+from contextlib import contextmanager
+from functools import partial
+
+import numpy as np
+
+from rtg.errors import RtgError
+from rtg.pipeline.config import EpisodeConfig, EpisodeResult
+
+__all__ = ["run_episode", "ground_truth_target"]
+
+_log = logging.getLogger(__name__)
+
+#: Success tolerances of the reaching stage (the pre-grasp pose).
+REACH_TOL_POS = 0.01
+REACH_TOL_ROT = float(np.deg2rad(5.0))
+#: An object displaced more than this during the reach counts as a collision, metres.
+COLLISION_DISPLACEMENT = 0.005
+#: A ground-truth object needs this many visible pixels to be asked for.
+MIN_VISIBLE_PX = 40
+
+
+class _StageFailed(Exception):
+    def __init__(self, stage: str, reason: str) -> None:
+        super().__init__(reason)
+        self.stage, self.reason = stage, reason
+
+
+@contextmanager
+def _timed(timings: dict[str, float], name: str):
+    t0 = time.perf_counter()
+    try:
+        yield
+    finally:
+        timings[name] = timings.get(name, 0.0) + time.perf_counter() - t0
+
+
+def _metric_area(mask: np.ndarray, depth: np.ndarray, fx: float) -> float:
+    z = depth[mask].astype(np.float64)
+    z = z[np.isfinite(z) & (z > 0)]
+    return float(np.sum((z / fx) ** 2))
+
+
+def ground_truth_target(obs, query: str, rng: np.random.Generator) -> tuple[object | None, str]:
+    """The object a query refers to, from ground truth, and the query string actually asked.
+
+    ``"color"`` draws one visible object with ``rng`` and asks for its colour; ``"color=<name>"`` asks for
+    that colour (None when no object has it); ``"largest"`` / ``"smallest"`` compare visible metric area;
+    ``"nearest"`` the distance of the visible surface's median point to the camera.
+    """
+    visible = [o for o in obs.objects if int((obs.seg == o.id).sum()) >= MIN_VISIBLE_PX]
+    if not visible:
+        return None, query
+    kind = query.split("=", 1)[0]
+    if kind == "color":
+        if "=" in query:
+            name = query.split("=", 1)[1]
+            hits = [o for o in visible if o.color == name]
+            return (hits[0] if hits else None), query
+        o = visible[int(rng.integers(len(visible)))]
+        return o, f"color={o.color}"
+    fx = float(obs.K[0, 0])
+    if kind in ("largest", "smallest"):
+        areas = [_metric_area(obs.seg == o.id, obs.depth, fx) for o in visible]
+        i = int(np.argmax(areas)) if kind == "largest" else int(np.argmin(areas))
+        return visible[i], query
+    dists = []
+    for o in visible:
+        v, u = np.nonzero(obs.seg == o.id)
+        z = obs.depth[v, u].astype(np.float64)
+        pts = np.c_[(u - obs.K[0, 2]) / fx * z, (v - obs.K[1, 2]) / obs.K[1, 1] * z, z]
+        dists.append(float(np.linalg.norm(np.median(pts, axis=0))))
+    return visible[int(np.argmin(dists))], query
+
+
+def _to_query(q: str):
+    from rtg.detect import Query
+
+    kind = q.split("=", 1)[0]
+    if kind == "color":
+        return Query(color=q.split("=", 1)[1])
+    return Query(**{kind: True})
+
+
+def _obstacles_from(detections, target, obs):
+    """Axis-aligned world boxes around every detection but the target (from their back-projected pixels)."""
+    from rtg.trajectory.reaching import Obstacles
+
+    lo, hi = [], []
+    K, T = obs.K, obs.T_world_cam
+    for d in detections:
+        if d is target:
+            continue
+        v, u = np.nonzero(d.mask)
+        z = obs.depth[v, u].astype(np.float64)
+        ok = np.isfinite(z) & (z > 0)
+        if ok.sum() < 5:
+            continue
+        u, v, z = u[ok], v[ok], z[ok]
+        pc = np.c_[(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z]
+        pw = pc @ T[:3, :3].T + T[:3, 3]
+        a, b = pw.min(axis=0), pw.max(axis=0)
+        a[2] = obs.table_height  # the object stands on the table: the box reaches down to it
+        lo.append(a)
+        hi.append(b)
+    return Obstacles(box_lo=np.array(lo).reshape(-1, 3), box_hi=np.array(hi).reshape(-1, 3))
+
+
+def run_episode(config: EpisodeConfig, *, model=None, discovery=None) -> EpisodeResult:
+    """Run one episode; never raises for a failure inside a stage (it is reported in the result).
+
+    Args:
+        config: the episode.
+        model: a loaded ``rtg.grasp_net.QualityModel`` (None: load ``config.model`` or the shipped one).
+        discovery: a ``rtg.detect.GrabCutDiscovery`` (None: default settings).
+
+    Returns:
+        :class:`EpisodeResult`.
+    """
+    from rtg.sim import SimConfig, World
+
+    res = EpisodeResult(seed=config.seed, num_objects=config.num_objects)
+    timings = res.timings
+    t_start = time.perf_counter()
+    world = None
+    try:
+        with _timed(timings, "setup"):
+            world = World(SimConfig(num_objects=config.num_objects, object_split=config.object_split))
+            obs = world.reset(seed=config.seed)
+        _run_stages(config, world, obs, res, model, discovery)
+    except _StageFailed as f:
+        res.failed_stage, res.reason = f.stage, f.reason
+    except Exception as exc:  # noqa: BLE001 - the run must go on; the reason is recorded
+        res.failed_stage = _current_stage(res)
+        res.reason = f"{type(exc).__name__}: {exc}"
+        _log.debug("episode %d failed in %s:\n%s", config.seed, res.failed_stage, traceback.format_exc())
+    finally:
+        if world is not None:
+            world.close()
+        timings["total"] = time.perf_counter() - t_start
+    return res
+
+
+def _current_stage(res: EpisodeResult) -> str:
+    """The stage an unexpected exception interrupted: the last one attempted and not yet passed."""
+    if res.attempted["grasped"]:
+        return "grasped"
+    if res.attempted["reached"]:
+        return "reached"
+    if res.discovered:
+        return "planned"
+    return "discovered" if res.attempted["discovered"] else "setup"
+
+
+def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, discovery) -> None:
+    from rtg.detect import GrabCutDiscovery, mask_iou, select
+    from rtg.errors import DetectionFailed
+    from rtg.grasp import image_grasp_to_pose
+    from rtg.trajectory.execute import execute_reach
+
+    rng = np.random.default_rng([config.seed, 7])
+    timings = res.timings
+
+    # ---- discovery
+    res.attempted["discovered"] = True
+    target, query = ground_truth_target(obs, config.query, rng)
+    res.query = query
+    if target is not None:
+        res.target = {"id": target.id, "name": target.name, "color": target.color}
+    with _timed(timings, "discover"):
+        discovery = discovery or GrabCutDiscovery()
+        detections = discovery.discover(obs.rgb, obs.depth, obs.K, rng=rng)
+        try:
+            det = select(detections, _to_query(query), K=obs.K)
+        except DetectionFailed as exc:
+            raise _StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
+    if target is None:
+        raise _StageFailed("discovered", f"no object in the scene matches {query!r}")
+    res.iou = float(mask_iou(det.mask, obs.seg == target.id))
+    res.discovered = res.iou >= 0.5
+    if not res.discovered:
+        raise _StageFailed("discovered", f"selected detection has IoU {res.iou:.2f} < 0.5 with the target")
+
+    # ---- grasp planning
+    with _timed(timings, "load_model"):
+        if model is None:
+            from rtg.grasp_net import QualityModel
+
+            model = QualityModel.load(config.model)
+    with _timed(timings, "plan"):
+        from rtg.bo_search.grasp_search import plan_grasp
+
+        mask = det.mask if config.use_mask else (np.isfinite(obs.depth) & (obs.depth > 0) & _table_region(obs))
+        try:
+            plan = plan_grasp(obs.depth, mask, partial(model.predict, obs.depth), method=config.search,
+                              budget=config.budget, rng=rng, K=obs.K)
+        except RtgError as exc:
+            raise _StageFailed("planned", f"grasp planning failed: {exc}") from exc
+    res.grasp = [float(x) for x in plan.grasp]
+    res.quality = float(plan.quality)
+    res.quality_evaluations = int(np.sum(plan.inside))
+    pose = image_grasp_to_pose(plan.grasp, obs.K, obs.T_world_cam)
+    _, q_home = world.robot.tcp_pose()
+    from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, pregrasp_position
+
+    quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_quat(quat).as_matrix()
+    position = np.asarray(pose.position, float)
+    pre = pregrasp_position(position, R, config.pregrasp_offset)
+    res.pose = {"position": position.tolist(), "quaternion": quat.tolist(), "pregrasp": pre.tolist()}
+
+    # ---- reaching
+    res.attempted["reached"] = True
+    before = {b: world.object_pose(b)[0] for b in world.object_ids}
+    with _timed(timings, "reach"):
+        ex = execute_reach(world, pre, quat, _obstacles_from(detections, det, obs))
+    moved = [b for b in world.object_ids if np.linalg.norm(world.object_pose(b)[0] - before[b]) > COLLISION_DISPLACEMENT]
+    res.reach_error = {"position_m": float(ex.position_error), "rotation_rad": float(ex.rotation_error)}
+    res.reached = (
+        ex.position_error <= REACH_TOL_POS and ex.rotation_error <= REACH_TOL_ROT and not ex.table_contact and not moved
+    )
+    if not res.reached:
+        why = []
+        if ex.position_error > REACH_TOL_POS or ex.rotation_error > REACH_TOL_ROT:
+            why.append(f"ended {1000 * ex.position_error:.1f} mm / {np.degrees(ex.rotation_error):.1f}° from the pre-grasp")
+        if ex.table_contact:
+            why.append("touched the table")
+        if moved:
+            why.append(f"pushed {len(moved)} object(s)")
+        raise _StageFailed("reached", "; ".join(why))
+
+    # ---- grasping
+    res.attempted["grasped"] = True
+    with _timed(timings, "grasp"):
+        g = execute_grasp(world, position, quat, world.object_ids[target.id], lift_height=config.lift_height,
+                          speed=config.approach_speed, force=config.grip_force)
+    res.grasped = g.grasped
+    if not g.grasped:
+        if g.closed_width < 0.002:
+            raise _StageFailed("grasped", "the gripper closed on nothing")
+        raise _StageFailed(
+            "grasped", f"object not held: its bottom is {g.object_bottom - world.table_height:.3f} m above the table"
+        )
+
+
+def _table_region(obs) -> np.ndarray:
+    """Pixels whose back-projection lies above the table top (for ``use_mask=False``: the whole table)."""
+    H, W = obs.depth.shape
+    v, u = np.mgrid[0:H, 0:W]
+    z = obs.depth.astype(np.float64)
+    pc = np.stack([(u - obs.K[0, 2]) / obs.K[0, 0] * z, (v - obs.K[1, 2]) / obs.K[1, 1] * z, z], axis=-1)
+    pw = pc @ obs.T_world_cam[:3, :3].T + obs.T_world_cam[:3, 3]
+    from rtg.sim.world import TABLE_CENTER_XY, TABLE_EXTENT
+
+    return (np.abs(pw[..., 0] - TABLE_CENTER_XY[0]) < TABLE_EXTENT[0]) & (
+        np.abs(pw[..., 1] - TABLE_CENTER_XY[1]) < TABLE_EXTENT[1]
+    )
