@@ -154,7 +154,9 @@ class GenerateConfig:
         if not (isinstance(self.random_fraction, int | float) and 0.0 <= self.random_fraction <= 1.0):
             raise ConfigError(f"GenerateConfig.random_fraction: expected in [0, 1], found {self.random_fraction!r}")
         if not (math.isfinite(self.depth_noise_std) and 0.0 <= self.depth_noise_std <= 0.05):
-            raise ConfigError(f"GenerateConfig.depth_noise_std: expected in [0, 0.05] m, found {self.depth_noise_std!r}")
+            raise ConfigError(
+                f"GenerateConfig.depth_noise_std: expected in [0, 0.05] m, found {self.depth_noise_std!r}"
+            )
         if not isinstance(self.physics, bool):
             raise ConfigError(f"GenerateConfig.physics: expected a bool, found {self.physics!r}")
         object.__setattr__(self, "camera_distance", _check_range("camera_distance", self.camera_distance, 0.1, 2.5))
@@ -166,7 +168,8 @@ class GenerateConfig:
             raise ConfigError(f"GenerateConfig.mu_mean/mu_std: expected in [0, 1], found {self.mu_mean}, {self.mu_std}")
         if not _is_int(self.min_mask_pixels) or self.min_mask_pixels < 1:
             raise ConfigError(f"GenerateConfig.min_mask_pixels: expected an int >= 1, found {self.min_mask_pixels!r}")
-        if not (_is_int(self.image_width) and _is_int(self.image_height)) or min(self.image_width, self.image_height) < 96:
+        sizes_ok = _is_int(self.image_width) and _is_int(self.image_height)
+        if not sizes_ok or min(self.image_width, self.image_height) < 96:
             raise ConfigError(
                 f"GenerateConfig.image_width/height: expected ints >= 96, found {self.image_width}x{self.image_height}"
             )
@@ -208,6 +211,7 @@ class ShardResult:
         images: (I, H, W) float32 depth images when ``keep_images`` (else None).
         row_image: (M,) int64 index into ``images`` of each row (when ``keep_images``).
         grasps: (M, 4) float64 image grasps of the rows (when ``keep_images``).
+        row_source: (M,) uint8 where each row's grasp came from: 0 uniformly random in the mask, 1 antipodal.
     """
 
     index: int
@@ -217,6 +221,7 @@ class ShardResult:
     images: np.ndarray | None = None
     row_image: np.ndarray | None = None
     grasps: np.ndarray | None = None
+    row_source: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------------------------- objects
@@ -230,7 +235,8 @@ def _split_objects(config: GenerateConfig) -> list[str]:
     if config.num_objects is not None:
         if config.num_objects > len(names):
             raise ConfigError(
-                f"GenerateConfig.num_objects: split {config.split!r} has {len(names)} objects, found {config.num_objects}"
+                f"GenerateConfig.num_objects: split {config.split!r} has {len(names)} objects, "
+                f"found {config.num_objects}"
             )
         names = names[: config.num_objects]
     return names
@@ -521,6 +527,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     images: list[np.ndarray] = []
     row_images: list[np.ndarray] = []
     all_grasps: list[np.ndarray] = []
+    sources: list[np.ndarray] = []
     t0 = time.perf_counter()
     # The world's own episode camera is never used here: make it 8×8 so that the render inside reset() is free.
     world = World(SimConfig(num_objects=1, objects=(spec.object_name,), object_split=cfg.split, with_robot=False,
@@ -572,9 +579,10 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                 R, P = grasp_poses(grasps, cam.K, cam.T_world_cam)
                 collides = np.zeros(m, dtype=bool)
                 bodies = [world.table_id, body]
+                T = np.tile(np.eye(4), (m, 1, 1))
+                T[:, :3, :3], T[:, :3, 3] = R, P
                 for i in range(m):
-                    gp = GripperPose.from_transform(np.block([[R[i], P[i][:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
-                    collides[i] = gripper_collides(world.client, gp, bodies)
+                    collides[i] = gripper_collides(world.client, GripperPose.from_transform(T[i]), bodies)
                 timings["collide"] += time.perf_counter() - t0
                 t0 = time.perf_counter()
                 free = np.flatnonzero(~collides)
@@ -612,7 +620,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                     success = np.zeros(m, dtype=np.uint8)
                     for i in range(m):
                         world.client.restoreState(state)
-                        success[i] = hand.try_grasp(R[i], P[i], body, world.table_height)
+                        success[i] = hand.try_grasp(R[i], P[i], body)
                     world.client.restoreState(state)
                     part["grasp_success"] = success
                     timings["physics"] += time.perf_counter() - t0
@@ -622,6 +630,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                 counts["random"] += len(g_rand)
                 counts["antipodal"] += len(g_anti)
                 counts["collisions"] += int(collides.sum())
+                sources.append(np.repeat(np.array([0, 1], np.uint8), [len(g_rand), len(g_anti)]))
                 if spec.keep_images:
                     row_images.append(np.full(m, len(images), dtype=np.int64))
                     images.append(depth.astype(np.float32))
@@ -633,6 +642,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     else:
         arrays = _empty_arrays(cfg.physics)
     result = ShardResult(k, arrays, timings, counts)
+    result.row_source = np.concatenate(sources) if sources else np.zeros(0, np.uint8)
     if spec.keep_images:
         H, W = cfg.image_height, cfg.image_width
         result.images = np.stack(images) if images else np.zeros((0, H, W), np.float32)

@@ -13,6 +13,7 @@ import time
 import traceback
 from contextlib import contextmanager
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 
@@ -135,11 +136,18 @@ def run_episode(config: EpisodeConfig, *, model=None, discovery=None) -> Episode
     timings = res.timings
     t_start = time.perf_counter()
     world = None
+    recorder = None
     try:
         with _timed(timings, "setup"):
             world = World(SimConfig(num_objects=config.num_objects, object_split=config.object_split))
             obs = world.reset(seed=config.seed)
-        _run_stages(config, world, obs, res, model, discovery)
+        if config.video_dir is not None:
+            from rtg.eval.video import VideoRecorder, draw_detection_and_grasp
+
+            recorder = VideoRecorder()
+            recorder.add_title(draw_detection_and_grasp(obs.rgb, None, None, obs.K))
+            world.add_step_hook(recorder)
+        _run_stages(config, world, obs, res, model, discovery, recorder)
     except _StageFailed as f:
         res.failed_stage, res.reason = f.stage, f.reason
     except Exception as exc:  # noqa: BLE001 - the run must go on; the reason is recorded
@@ -147,9 +155,15 @@ def run_episode(config: EpisodeConfig, *, model=None, discovery=None) -> Episode
         res.reason = f"{type(exc).__name__}: {exc}"
         _log.debug("episode %d failed in %s:\n%s", config.seed, res.failed_stage, traceback.format_exc())
     finally:
+        timings["total"] = time.perf_counter() - t_start
+        if recorder is not None:
+            try:
+                path = recorder.save(Path(config.video_dir) / f"episode_{config.seed:05d}.mp4")
+                res.video = str(path)
+            except Exception as exc:  # noqa: BLE001 - a video problem must not lose the episode
+                _log.warning("episode %d: could not write the video: %s", config.seed, exc)
         if world is not None:
             world.close()
-        timings["total"] = time.perf_counter() - t_start
     return res
 
 
@@ -164,7 +178,7 @@ def _current_stage(res: EpisodeResult) -> str:
     return "discovered" if res.attempted["discovered"] else "setup"
 
 
-def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, discovery) -> None:
+def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, discovery, recorder=None) -> None:
     from rtg.detect import GrabCutDiscovery, mask_iou, select
     from rtg.errors import DetectionFailed
     from rtg.grasp import image_grasp_to_pose
@@ -209,6 +223,10 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
         except RtgError as exc:
             raise _StageFailed("planned", f"grasp planning failed: {exc}") from exc
     res.grasp = [float(x) for x in plan.grasp]
+    if recorder is not None:
+        from rtg.eval.video import draw_detection_and_grasp
+
+        recorder.add_title(draw_detection_and_grasp(obs.rgb, det.mask, plan.grasp, obs.K))
     res.quality = float(plan.quality)
     res.quality_evaluations = int(np.sum(plan.inside))
     pose = image_grasp_to_pose(plan.grasp, obs.K, obs.T_world_cam)
@@ -228,7 +246,9 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     before = {b: world.object_pose(b)[0] for b in world.object_ids}
     with _timed(timings, "reach"):
         ex = execute_reach(world, pre, quat, _obstacles_from(detections, det, obs))
-    moved = [b for b in world.object_ids if np.linalg.norm(world.object_pose(b)[0] - before[b]) > COLLISION_DISPLACEMENT]
+    moved = [
+        b for b in world.object_ids if np.linalg.norm(world.object_pose(b)[0] - before[b]) > COLLISION_DISPLACEMENT
+    ]
     res.reach_error = {"position_m": float(ex.position_error), "rotation_rad": float(ex.rotation_error)}
     res.reached = (
         ex.position_error <= REACH_TOL_POS and ex.rotation_error <= REACH_TOL_ROT and not ex.table_contact and not moved
@@ -236,7 +256,8 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     if not res.reached:
         why = []
         if ex.position_error > REACH_TOL_POS or ex.rotation_error > REACH_TOL_ROT:
-            why.append(f"ended {1000 * ex.position_error:.1f} mm / {np.degrees(ex.rotation_error):.1f}° from the pre-grasp")
+            err_mm, err_deg = 1000 * ex.position_error, np.degrees(ex.rotation_error)
+            why.append(f"ended {err_mm:.1f} mm / {err_deg:.1f}° from the pre-grasp")
         if ex.table_contact:
             why.append("touched the table")
         if moved:

@@ -190,14 +190,13 @@ class FloatingHand:
             c.changeDynamics(self.body_id, j, lateralFriction=min(lat, 10.0), spinningFriction=min(spin, 10.0))
 
     # ------------------------------------------------------------------ the routine
-    def try_grasp(self, R: np.ndarray, p: np.ndarray, body_id: int, table_height: float) -> bool:
+    def try_grasp(self, R: np.ndarray, p: np.ndarray, body_id: int) -> bool:
         """Approach, close, lift: does the hand hold the object?
 
         Args:
             R: (3, 3) TCP-to-world rotation of the grasp (columns x, y jaw, z approach).
             p: (3,) TCP position of the grasp, world metres.
-            body_id: the object.
-            table_height: world z of the table top, metres (unused by the check itself; kept for logging).
+            body_id: the object (dynamic, under the world's gravity).
 
         Returns:
             True when the grasp pose was reached (TCP within ``reach_tol``), and after lifting ``lift_height``

@@ -45,6 +45,8 @@ class PandaRobot:
         urdf: path of ``panda.urdf``.
         base_position: (3,) world metres.
         base_orientation: (4,) quaternion (x, y, z, w).
+        step_fn: advances the physics one step (default ``client.stepSimulation``); the world passes its own
+            so that recorders and other step hooks see the robot's motion.
     """
 
     def __init__(
@@ -53,10 +55,12 @@ class PandaRobot:
         urdf: str,
         base_position: Sequence[float] = (0.0, 0.0, 0.4),
         base_orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+        step_fn=None,
     ) -> None:
         import pybullet as pb
 
         self.client = client
+        self._step_fn = step_fn if step_fn is not None else client.stepSimulation
         flags = pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         try:
             self.body_id = client.loadURDF(urdf, base_position, base_orientation, useFixedBase=True, flags=flags)
@@ -219,9 +223,9 @@ class PandaRobot:
             positionGains=[0.05, 0.05],
         )
 
-    def _step(self, n: int = 1) -> None:
-        for _ in range(n):
-            self.client.stepSimulation()
+    def _step(self) -> None:
+        """One physics step through the owner's step function (so the world's step hooks see it)."""
+        self._step_fn()
 
     def move_to_joints(self, q: Sequence[float], max_steps: int = 480, tol: float = 1e-3) -> bool:
         """Drive the arm to ``q`` (7 or 9 values; fingers untouched) under position control.
@@ -232,7 +236,7 @@ class PandaRobot:
         q = np.asarray(q, dtype=np.float64).ravel()[:7]
         self._command_arm(q)
         for _ in range(max_steps):
-            self.client.stepSimulation()
+            self._step()
             cur = self.joint_positions()[:7]
             if np.max(np.abs(cur - q)) < tol and np.max(np.abs(self.joint_velocities()[:7])) < 0.02:
                 return True
@@ -317,7 +321,7 @@ class PandaRobot:
                     residualThreshold=1e-5,
                 )
                 self._command_arm(np.asarray(sol[:7]))
-                self.client.stepSimulation()
+                self._step()
             reached[i] = self.tcp_pose()[0]
         return reached
 
@@ -325,7 +329,7 @@ class PandaRobot:
         """Open the fingers to ``width`` metres between the pads; returns the width reached."""
         self._command_fingers(width / 2.0, force=40.0)
         for _ in range(max_steps):
-            self.client.stepSimulation()
+            self._step()
             if abs(self.gripper_width() - min(width, 2 * MAX_FINGER_OPENING)) < 1e-3:
                 break
         return self.gripper_width()
@@ -336,7 +340,7 @@ class PandaRobot:
         last = self.gripper_width()
         still = 0
         for _ in range(max_steps):
-            self.client.stepSimulation()
+            self._step()
             w = self.gripper_width()
             still = still + 1 if abs(w - last) < 2e-5 else 0
             last = w

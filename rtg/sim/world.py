@@ -32,6 +32,14 @@ LIFT_HEIGHT = 0.10
 HOLD_STEPS = 480
 
 
+#: A scene whose objects cannot be placed or fall off the table is rebuilt (rng continuing) at most this often.
+MAX_SCENE_ATTEMPTS = 5
+
+
+class _PlacementFailed(Exception):
+    """Internal: this attempt's object placement failed; :meth:`World.reset` tries again."""
+
+
 _HULLS: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
 
@@ -94,6 +102,9 @@ class World:
         self.floor_id = -1
         self._seed: int | None = None
         self._asset_of: dict = {}
+        #: physics steps since the last reset (settling excluded); callbacks run after each step.
+        self.steps = 0
+        self.step_hooks: list = []
         self._noise_rng = np.random.default_rng(0)
 
     # ------------------------------------------------------------------ lifecycle
@@ -165,6 +176,19 @@ class World:
         self._seed = seed
         rng = np.random.default_rng([seed, 0])
         self._noise_rng = np.random.default_rng([seed, 1])
+        last: SimulationError | None = None
+        for _ in range(MAX_SCENE_ATTEMPTS):  # the rng goes on, so a retry is as deterministic as the first try
+            try:
+                self._build_scene(rng)
+                break
+            except _PlacementFailed as exc:
+                last = SimulationError(f"seed {seed}: {exc}")
+        else:
+            raise SimulationError(f"cannot build a scene in {MAX_SCENE_ATTEMPTS} attempts: {last}")
+        self.steps = 0
+        return self.capture()
+
+    def _build_scene(self, rng: np.random.Generator) -> None:
         c, cfg = self.client, self.config
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
@@ -184,10 +208,10 @@ class World:
         self.robot = None
         if cfg.with_robot:
             self._make_box((0.12, 0.12, cfg.table_height / 2), (-0.02, 0.0, cfg.table_height / 2), (0.2, 0.2, 0.22, 1))
-            self.robot = PandaRobot(c, f"{data}/franka_panda/panda.urdf", base_position=(0.0, 0.0, cfg.table_height))
+            urdf = f"{data}/franka_panda/panda.urdf"
+            self.robot = PandaRobot(c, urdf, base_position=(0.0, 0.0, cfg.table_height), step_fn=self._step_once)
         self._asset_of = {}
         self._place_objects(rng)
-        return self.capture()
 
     def _make_box(self, half: Sequence[float], pos: Sequence[float], rgba: Sequence[float]) -> int:
         c = self.client
@@ -223,9 +247,7 @@ class World:
                 if all(math.hypot(x - px, y - py) > radius + pr + cfg.min_separation for px, py, pr in placed):
                     break
             else:
-                raise SimulationError(
-                    f"cannot place {len(assets)} objects without overlap in workspace {cfg.workspace}"
-                )
+                raise _PlacementFailed(f"cannot place {len(assets)} objects apart in workspace {cfg.workspace}")
             placed.append((x, y, radius))
             upright = asset.name.startswith("primitives/")
             if upright:
@@ -249,7 +271,7 @@ class World:
         for k, (asset, body, color) in enumerate(bodies):
             lo, hi = self.object_aabb(body)
             if lo[2] < cfg.table_height - 0.02:
-                raise SimulationError(f"object {asset.name!r} fell off the table while settling (seed {self._seed})")
+                raise _PlacementFailed(f"object {asset.name!r} fell off the table while settling")
             self.objects.append(
                 ObjectInfo(
                     id=k, name=asset.name, color=color, body_id=body, rgb=tuple(PALETTE[color]),
@@ -315,7 +337,17 @@ class World:
         """Advance the physics by ``n`` steps of ``config.time_step``."""
         self._check_open()
         for _ in range(int(n)):
-            self.client.stepSimulation()
+            self._step_once()
+
+    def _step_once(self) -> None:
+        self.client.stepSimulation()
+        self.steps += 1
+        for hook in self.step_hooks:
+            hook(self)
+
+    def add_step_hook(self, hook) -> None:
+        """Call ``hook(world)`` after every physics step from now on (e.g. a video recorder)."""
+        self.step_hooks.append(hook)
 
     def object_pose(self, body_id: int) -> tuple[np.ndarray, np.ndarray]:
         """Base position (3,) and quaternion (4,) of a body, world frame."""

@@ -36,6 +36,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
 from rtg.errors import ConfigError, TrajectoryError
 from rtg.trajectory.dynamics import LinearDynamics
 from rtg.trajectory.rotations import slerp

@@ -234,6 +234,9 @@ class ILQR:
         self._E = np.zeros((T, nu, nz))  # μ-regularisation direction: [f_uᵀf_x, 0, f_uᵀf_u]
         self._VT = np.zeros((n1, n1))
         self._Ft = np.zeros((T, nz, n1))
+        self._Emu = np.zeros((T, nu, nz))
+        self._Emu_u = [self._Emu[t, :, n1:] for t in range(T - 1, -1, -1)]
+        self._Emu_x = [self._Emu[t, :, :n1] for t in range(T - 1, -1, -1)]
         F, L, Q, Ft = self._F, self._L, self._Q, self._Ft
         # Per-step views into the work arrays, built once: the lean loop does no indexing or slicing.
         self._steps = [
@@ -288,9 +291,7 @@ class ILQR:
         Q_uu (regularised) is factorised by LAPACK ``dposv`` (Cholesky solve), whose status doubles as the
         positive-definiteness test: the sweep stops at the first step where it fails.
         """
-        nx = self.dynamics.nx
-        n1 = nx + 1
-        L, F, Ft, Q, G, E = self._L, self._F, self._Ft, self._Q, self._G, self._E
+        G, E = self._G, self._E
         V = self._VT.copy()
         matmul, posv = np.matmul, _dposv
         if mu == 0.0 and self.u_min is None:
@@ -303,15 +304,16 @@ class ILQR:
                 Gt_out[...] = Gt
                 V = Q11 - Qx1u @ Gt
         else:
-            Eu, Ex = E[:, :, nx + 1 :], E[:, :, :n1]
-            for t in range(self.horizon - 1, -1, -1):
-                Qt = Q[t]
-                matmul(Ft[t] @ V, F[t], out=Qt)
-                Qt += L[t]
-                Quu, Qux1 = Qt[n1:, n1:], Qt[n1:, :n1]
-                Quu_r = Quu + mu * Eu[t]
-                Qux1_r = Qux1 + mu * Ex[t]
-                if self.u_min is None:
+            np.multiply(E, mu, out=self._Emu)  # μ f_uᵀ[f_x, 0, f_u] for the whole horizon at once
+            box = self.u_min is not None
+            for t, (Ftt, Fft, Lt, Qt, Quu, Qux1, Qx1u, Q11, Gt_out), Emu_u, Emu_x in zip(
+                range(self.horizon - 1, -1, -1), self._steps, self._Emu_u, self._Emu_x
+            ):
+                matmul(Ftt @ V, Fft, out=Qt)
+                Qt += Lt
+                Quu_r = Quu + Emu_u
+                Qux1_r = Qux1 + Emu_x
+                if not box:
                     _, Gt, info = posv(Quu_r, Qux1_r)
                     if info != 0:
                         return False
@@ -322,11 +324,11 @@ class ILQR:
                         Gt = self._box_gains(Quu_r, Qux1_r, U[t], None if k_prev is None else k_prev[t])
                     except np.linalg.LinAlgError:
                         return False
-                G[t] = Gt
-                KK = -Gt
-                W = Quu @ KK + Qux1
-                V = Qt[:n1, :n1] + KK.T @ W + Qux1.T @ KK
-                V = 0.5 * (V + V.T)
+                Gt_out[...] = Gt
+                # Tassa's update with the unregularised Q and the gains K = −G:
+                # V = Q11 + GᵀQuuG − GᵀQ_u,x1 − Q_x1,u G
+                QxG = Qx1u @ Gt
+                V = Q11 + Gt.T @ (Quu @ Gt) - QxG - QxG.T
             if not np.all(np.isfinite(V)):
                 return False
         return bool(np.all(np.isfinite(G)) and np.all(np.isfinite(V)))

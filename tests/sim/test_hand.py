@@ -57,7 +57,7 @@ def test_hand_lifts_box_it_is_placed_around(scene, jaw_along_x):
     R = TOP_DOWN if not jaw_along_x else np.column_stack([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
     top = world.table_height + 2 * BOX_HALF[2]
     p = np.array([BOX_XY[0], BOX_XY[1], top - 0.02])  # fingertips 2 cm below the top face
-    assert hand.try_grasp(R, p, box, world.table_height)
+    assert hand.try_grasp(R, p, box)
     world.client.restoreState(state)
     assert _box_z(world, box) == pytest.approx(z0, abs=1e-6)
 
@@ -68,10 +68,10 @@ def test_hand_fails_off_the_object(scene):
     top = world.table_height + 2 * BOX_HALF[2]
     # 8 cm beside the box: the jaws close on nothing.
     p = np.array([BOX_XY[0], BOX_XY[1] + 0.09, top - 0.02])
-    assert not hand.try_grasp(TOP_DOWN, p, box, world.table_height)
+    assert not hand.try_grasp(TOP_DOWN, p, box)
     # 3.5 cm off centre: the −y finger comes down on the box's top face, the grasp pose is never reached.
     p = np.array([BOX_XY[0] + 0.0, BOX_XY[1] + 0.035, top - 0.02])
-    assert not hand.try_grasp(TOP_DOWN, p, box, world.table_height)
+    assert not hand.try_grasp(TOP_DOWN, p, box)
 
 
 def test_hand_config_validation():

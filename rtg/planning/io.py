@@ -1,0 +1,252 @@
+"""Loading a user's depth image, colour image and camera intrinsics from files.
+
+Supported inputs:
+
+* depth: ``.npy`` (float, metres along the optical axis; an integer array is taken as sensor units times
+  ``depth_scale``), or a 16-bit single-channel PNG / TIFF (sensor units, millimetres by default:
+  ``depth_scale = 0.001`` metres per unit). Missing returns (0, NaN, ±inf, negative) become NaN; the
+  planner treats NaN as "no depth" (discovery ignores the pixel, the GQ-CNN crop fills it from the nearest
+  valid pixel).
+* colour: any image OpenCV reads (PNG, JPG, ...); returned as RGB uint8 (OpenCV reads BGR).
+* intrinsics: a JSON 3×3 matrix (a list of lists, or ``{"K": [[...], ...]}``, flat lists of 9 allowed), the
+  Dex-Net / autolab_core ``.intr`` JSON (``_fx``, ``_fy``, ``_cx``, ``_cy``, optional ``_skew``, ``_width``,
+  ``_height``), or the string ``"fx,fy,cx,cy"``.
+
+Every problem raises :class:`rtg.errors.InputError` naming the file and what was expected and found.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from rtg.errors import InputError
+
+__all__ = ["Intrinsics", "load_depth", "load_color", "load_intrinsics", "check_intrinsics_for_image"]
+
+_NUMBERS = re.compile(r"^\s*[-+0-9.eE]+\s*(,\s*[-+0-9.eE]+\s*){3}$")
+
+
+@dataclass(frozen=True, eq=False)
+class Intrinsics:
+    """Pinhole intrinsics read from a file or a string.
+
+    Attributes:
+        K: (3, 3) float64 ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]``, pixels.
+        width: image width the intrinsics were calibrated for, pixels (None when the source does not say).
+        height: image height, pixels (None when the source does not say).
+        source: the file name or the string it came from (for error messages).
+    """
+
+    K: np.ndarray
+    width: int | None
+    height: int | None
+    source: str
+
+
+def _readable(path: str | os.PathLike[str], what: str) -> Path:
+    p = Path(path)
+    if not p.is_file():
+        found = "a folder" if p.is_dir() else "no such file"
+        raise InputError(f"{what} {p}: expected a readable file, found {found}")
+    return p
+
+
+def load_depth(path: str | os.PathLike[str], *, depth_scale: float = 0.001) -> np.ndarray:
+    """Read a depth image in metres.
+
+    Args:
+        path: ``.npy`` (float metres, or integer sensor units) or a 16-bit PNG/TIFF (sensor units).
+        depth_scale: metres per sensor unit of an integer image (0.001: millimetres).
+
+    Returns:
+        (H, W) float32 depth along the optical axis, metres; NaN where the sensor gave no depth
+        (0, NaN, ±inf or negative in the file).
+
+    Raises:
+        InputError: missing or unreadable file, not a single-channel image, an 8-bit PNG (no depth
+            resolution), a non-positive ``depth_scale``.
+    """
+    if not (isinstance(depth_scale, (int, float)) and np.isfinite(depth_scale) and depth_scale > 0):
+        raise InputError(f"depth_scale: expected a positive number of metres per unit, found {depth_scale!r}")
+    p = _readable(path, "depth image")
+    if p.suffix.lower() == ".npy":
+        try:
+            arr = np.load(p, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as exc:
+            raise InputError(f"depth image {p}: expected a NumPy .npy array, found an unreadable file ({exc})") from exc
+        if not isinstance(arr, np.ndarray) or not (np.issubdtype(arr.dtype, np.floating)
+                                                   or np.issubdtype(arr.dtype, np.integer)):
+            raise InputError(f"depth image {p}: expected a float (metres) or integer array, found dtype {arr.dtype}")
+        scale = 1.0 if np.issubdtype(arr.dtype, np.floating) else float(depth_scale)
+    else:
+        arr = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+        if arr is None:
+            raise InputError(f"depth image {p}: expected a .npy array or a 16-bit PNG/TIFF, found a file OpenCV "
+                             "cannot read")
+        if arr.dtype == np.uint8:
+            raise InputError(f"depth image {p}: expected a 16-bit depth image (e.g. millimetres), found an 8-bit "
+                             "image (no depth resolution; is this the colour image?)")
+        scale = 1.0 if np.issubdtype(arr.dtype, np.floating) else float(depth_scale)
+    if arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[..., 0]
+    if arr.ndim != 2:
+        raise InputError(f"depth image {p}: expected one channel of shape (H, W), found shape {arr.shape}")
+    if arr.shape[0] < 8 or arr.shape[1] < 8:
+        raise InputError(f"depth image {p}: expected at least 8x8 pixels, found {arr.shape}")
+    depth = arr.astype(np.float64) * scale
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.isfinite(depth) & (depth > 0))
+    depth[bad] = np.nan
+    return depth.astype(np.float32)
+
+
+def load_color(path: str | os.PathLike[str], shape: tuple[int, int] | None = None) -> np.ndarray:
+    """Read a colour image as RGB.
+
+    Args:
+        path: any image OpenCV reads (PNG, JPG, BMP, TIFF); grey images are expanded to 3 channels,
+            an alpha channel is dropped, 16-bit images are scaled to 8 bits.
+        shape: (H, W) the image must have (the depth image's), or None.
+
+    Returns:
+        (H, W, 3) uint8 RGB.
+
+    Raises:
+        InputError: missing/unreadable file, or a size other than ``shape``.
+    """
+    p = _readable(path, "colour image")
+    bgr = cv2.imread(str(p), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise InputError(f"colour image {p}: expected a PNG/JPG image, found a file OpenCV cannot read")
+    if shape is not None and bgr.shape[:2] != tuple(shape):
+        raise InputError(f"colour image {p}: expected the depth image's size {shape[1]}x{shape[0]} (WxH), found "
+                         f"{bgr.shape[1]}x{bgr.shape[0]}; register the colour image to the depth image first")
+    return np.ascontiguousarray(bgr[..., ::-1])
+
+
+def _matrix(value: object, source: str) -> np.ndarray:
+    try:
+        K = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"intrinsics {source}: expected a 3x3 matrix of numbers, found {value!r}") from exc
+    if K.shape == (9,):
+        K = K.reshape(3, 3)
+    if K.shape != (3, 3):
+        raise InputError(f"intrinsics {source}: expected a 3x3 matrix (or 9 numbers), found shape {K.shape}")
+    return K
+
+
+def _from_json(obj: object, source: str) -> Intrinsics:
+    if isinstance(obj, dict) and "_fx" in obj:  # autolab_core CameraIntrinsics.save
+        try:
+            fx, fy = float(obj["_fx"]), float(obj.get("_fy", obj["_fx"]))
+            cx, cy = float(obj["_cx"]), float(obj["_cy"])
+            skew = float(obj.get("_skew", 0.0) or 0.0)
+            w = obj.get("_width")
+            h = obj.get("_height")
+            width = None if w is None else int(w)
+            height = None if h is None else int(h)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"intrinsics {source}: expected an autolab .intr JSON with numeric _fx, _fy, _cx, "
+                             f"_cy (and _width, _height), found {exc!r}") from exc
+        K = np.array([[fx, skew, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+        return Intrinsics(K, width, height, source)
+    width = height = None
+    if isinstance(obj, dict):
+        for key in ("K", "camera_matrix", "intrinsic_matrix"):
+            if key in obj:
+                value = obj[key]
+                break
+        else:
+            raise InputError(f"intrinsics {source}: expected a 3x3 list of lists, {{'K': ...}} or an autolab .intr "
+                             f"JSON (_fx, _fy, _cx, _cy), found keys {sorted(obj)}")
+        for wk, hk in (("width", "height"), ("image_width", "image_height")):
+            if wk in obj and hk in obj:
+                try:
+                    width, height = int(obj[wk]), int(obj[hk])
+                except (TypeError, ValueError) as exc:
+                    raise InputError(f"intrinsics {source}: expected integer {wk}/{hk}, found "
+                                     f"{obj[wk]!r}/{obj[hk]!r}") from exc
+                break
+    else:
+        value = obj
+    return Intrinsics(_matrix(value, source), width, height, source)
+
+
+def load_intrinsics(spec: str | os.PathLike[str] | np.ndarray) -> Intrinsics:
+    """Read camera intrinsics.
+
+    Args:
+        spec: a JSON file (3×3 list of lists, ``{"K": ...}`` optionally with ``width``/``height``, or the
+            autolab ``.intr`` format), the string ``"fx,fy,cx,cy"`` (pixels), or a (3, 3) array.
+
+    Returns:
+        :class:`Intrinsics` (K validated: finite, fx, fy > 0, last row (0, 0, 1)).
+
+    Raises:
+        InputError: neither an existing file nor four numbers; unreadable JSON; a malformed matrix.
+    """
+    if isinstance(spec, np.ndarray):
+        info = Intrinsics(_matrix(spec, "array"), None, None, "array")
+    else:
+        text = str(spec)
+        p = Path(text)
+        if p.is_file():
+            try:
+                obj = json.loads(p.read_text())
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise InputError(f"intrinsics {p}: expected a JSON file, found unreadable content ({exc})") from exc
+            info = _from_json(obj, str(p))
+        elif _NUMBERS.match(text):
+            try:
+                fx, fy, cx, cy = (float(x) for x in text.split(","))
+            except ValueError as exc:
+                raise InputError(f"intrinsics {text!r}: expected four numbers 'fx,fy,cx,cy', found {text!r}") from exc
+            info = Intrinsics(np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]]), None, None, repr(text))
+        else:
+            raise InputError(f"intrinsics {text!r}: expected a JSON / .intr file or 'fx,fy,cx,cy', found neither "
+                             "an existing file nor four comma-separated numbers")
+    K = info.K
+    if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[1, 0] != 0 or not np.allclose(K[2], [0, 0, 1]):
+        raise InputError(f"intrinsics {info.source}: expected [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0, "
+                         f"found {K.tolist()}")
+    return info
+
+
+def check_intrinsics_for_image(intr: Intrinsics | np.ndarray, shape: tuple[int, int],
+                               image_name: str = "depth image") -> np.ndarray:
+    """Check that intrinsics fit an image of the given size.
+
+    The principal point must lie inside the image, and a source that states the calibrated size (``.intr``
+    ``_width``/``_height``, a JSON with ``width``/``height``) must state this image's size.
+
+    Args:
+        intr: :class:`Intrinsics` or a (3, 3) array.
+        shape: (H, W) of the image.
+        image_name: how to call the image in messages (e.g. its file name).
+
+    Returns:
+        (3, 3) float64 K.
+
+    Raises:
+        InputError: the principal point outside the image, or a stated size other than the image's.
+    """
+    if not isinstance(intr, Intrinsics):
+        intr = load_intrinsics(np.asarray(intr, dtype=np.float64))
+    H, W = int(shape[0]), int(shape[1])
+    if intr.width is not None and intr.height is not None and (intr.width, intr.height) != (W, H):
+        raise InputError(f"intrinsics {intr.source}: calibrated for {intr.width}x{intr.height} (WxH), but {image_name} "
+                         f"is {W}x{H}; expected the same size (rescale fx, fy, cx, cy with the image)")
+    cx, cy = float(intr.K[0, 2]), float(intr.K[1, 2])
+    if not (0.0 <= cx <= W - 1 and 0.0 <= cy <= H - 1):
+        raise InputError(f"intrinsics {intr.source}: principal point (cx={cx:g}, cy={cy:g}) outside {image_name} of "
+                         f"{W}x{H} (WxH); expected cx in [0, {W - 1}], cy in [0, {H - 1}] (intrinsics of another "
+                         "image size?)")
+    return intr.K.copy()
