@@ -12,4 +12,24 @@ from rtg.errors import RtgError
 
 __version__ = "0.1.0"
 
-__all__ = ["RtgError", "__version__"]
+__all__ = ["RtgError", "__version__", "plan"]
+
+
+def __getattr__(name: str):
+    if name == "plan":  # rtg.plan(depth, K, ...): the grasp planner on a user's own image (lazy import)
+        from rtg.planning import plan
+
+        return plan
+    raise AttributeError(f"module 'rtg' has no attribute {name!r}")
+
+
+def _register() -> None:
+    try:
+        from rtg.envs import register_envs
+
+        register_envs()
+    except ImportError:  # gymnasium missing: the environment is simply not registered
+        pass
+
+
+_register()

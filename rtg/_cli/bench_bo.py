@@ -7,7 +7,13 @@ JSON (``--json PATH``):
 * ``results[dims][object]["optimum"]``: ``y_star``, ``y_grid``, ``x_grid``, ``grid_points``, ``optimum_source``;
 * ``results[dims][object][method]``: also ``curve_median`` (median best-so-far / y* per trial),
   ``final_median``, ``seconds``;
-* ``overhead``: ms per iteration (GP fit + acquisition) at 100 observations in 4-D, BLAS on one thread;
+* ``overhead``: ms per iteration (GP fit + acquisition) at 100 observations in 4-D, BLAS on one thread, with
+  ``baseline`` timings measured in the same run (``cholesky_ms``, ``sklearn_fit_ms``) and the ratios
+  ``ratio_cholesky`` / ``ratio_sklearn_fit`` per method;
+* ``config.metric``: ``signed`` (default; ε in force closure, minus the wrench-space distance to force closure
+  otherwise, misses/collisions at a floor below every signed value) or ``eps`` (0 without force closure).
+  Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
+  metrics, since the signed value is ε wherever it is positive), so only force-closure grasps count;
 * ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
 """
 
@@ -37,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--budget", type=int, default=60, help="trials per search (default 60)")
     parser.add_argument("--dims", type=_csv, default=("2",), help="'2', '4' or '2,4' (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
+                        help="objective: signed Ferrari-Canny (default) or plain epsilon")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -45,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
-                      budget=args.budget, dims=tuple(args.dims), seed=args.seed)
+                      budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric)
     t0 = time.perf_counter()
     out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out)
     if not args.no_overhead:
@@ -61,8 +69,10 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  {obj:<11} {m:<7} {cells}")
     if "overhead" in out:
         o = out["overhead"]
+        b = o["baseline"]
+        sk = "" if b["sklearn_fit_ms"] is None else f", sklearn GP fit {b['sklearn_fit_ms']:.1f} ms"
         print(f"overhead at {o['n_obs']} obs, {o['d']}-D: ucb {o['ucb']['ms_per_iter']:.1f} ms/iter, "
-              f"ei {o['ei']['ms_per_iter']:.1f} ms/iter")
+              f"ei {o['ei']['ms_per_iter']:.1f} ms/iter (baselines: Cholesky solve {b['cholesky_ms']:.3f} ms{sk})")
     if args.json is not None:
         save_json(out, args.json)
     return 0

@@ -4,9 +4,19 @@ Problem (after "Towards Bayesian Grasp Optimization with Wrench Space Analysis",
 stands alone in a PyBullet world (fixed base, object frame = the URDF frame: origin on the object's axis at
 half its height, z up). The Panda's parallel jaw approaches from above (TCP +z = world −z), opens to 8 cm,
 closes along its jaw axis until the pads touch (ray casts, :func:`rtg.grasp.contacts.find_contacts_batch`),
-and the quality is the Ferrari–Canny ε of the two soft-finger contacts (:func:`rtg.grasp.quality.ferrari_canny`,
-μ = 0.5, torques scaled by 1 / the object's characteristic length). A grasp whose open hand intersects the
-object (:func:`rtg.grasp.contacts.gripper_collides`) or whose jaws miss scores 0: the plateau is kept.
+and the quality is a wrench-space metric of the two soft-finger contacts (μ = 0.5, torques scaled by 1 / the
+object's characteristic length):
+
+* ``metric="signed"`` (default; the seed paper uses "a wrench space based metric ... able to evaluate both
+  force-closure and non-force-closure grasps", Ciocarlie et al.):
+  :func:`rtg.grasp.quality.signed_ferrari_canny` — the Ferrari–Canny ε in force closure, minus the distance
+  from the origin to the wrench hull otherwise. A grasp whose jaws miss, or whose open hand intersects the
+  object (:func:`rtg.grasp.contacts.gripper_collides`), scores the deliberate ``floor``
+  = −1.05 · √(1 + λ²(D + μ r)²) (λ the torque scale, D the AABB diagonal, r the torsion radius): a bound
+  below every signed value any contact pair on the object can have (the distance to a hull is at most the
+  norm of its soft-finger normal wrench), so a miss is always worse than a touching grasp.
+* ``metric="eps"``: :func:`rtg.grasp.quality.ferrari_canny`, 0 without force closure, misses and collisions
+  0 (the plateau of the first version).
 
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
   object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
@@ -14,8 +24,10 @@ object (:func:`rtg.grasp.contacts.gripper_collides`) or whose jaws miss scores 0
   jaw-axis angle about the vertical in [−π/2, π/2), periodic with period π.
 
 The global optimum y* of each problem is the maximum over a dense grid (computed once per run and object),
-raised to the best value any search found if that is higher (reported as ``optimum_source``). A method
-reaches level p % at the first trial with ``best_so_far ≥ (1 − p/100) · y*``; a run that never does counts as
+raised to the best value any search found if that is higher (reported as ``optimum_source``). y* > 0 is the
+optimum of ε for both metrics (the signed value equals ε wherever it is positive). A method reaches level
+p % at the first trial with ``best_so_far ≥ (1 − p/100) · y*`` — a positive threshold, so only a force-closure
+grasp within p % of the best ε counts, whatever the metric searched; a run that never does counts as
 ``budget + 1``. Evaluations are exact; identical points are served from a cache.
 
 The quality is behind the :class:`GraspQualityProblem` interface (``bounds``, ``periodic``, ``__call__``) so
@@ -35,7 +47,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
-from rtg.errors import ConfigError
+from rtg.errors import ConfigError, SearchError
 
 __all__ = [
     "PRIMITIVES",
@@ -51,6 +63,8 @@ __all__ = [
 
 PRIMITIVES = ("sphere", "glass", "cylinder", "mug", "cuboid", "star_prism")
 LEVELS = ("20", "10", "5")
+METRICS = ("signed", "eps")
+"""Benchmark objectives: the signed Ferrari–Canny quality (default) or the plain ε (0 without force closure)."""
 PAPER_TARGETS: dict[str, tuple[int, int, int]] = {
     "sphere": (14, 14, 14), "glass": (19, 19, 31), "cylinder": (20, 20, 39), "mug": (1, 55, 55),
     "cuboid": (59, 59, 59), "star_prism": (31, 105, 105),
@@ -76,16 +90,21 @@ class GraspQualityProblem(Protocol):
 
 
 class PrimitiveGraspProblem:
-    """Top-down parallel-jaw grasp quality (Ferrari–Canny ε) on one primitive (see the module docstring).
+    """Top-down parallel-jaw grasp quality (signed Ferrari–Canny or ε) on one primitive (module docstring).
 
     Args:
         name: primitive name (:data:`PRIMITIVES`).
         dims: 2 or 4.
         mu: friction coefficient.
+        metric: ``"signed"`` — :func:`rtg.grasp.quality.signed_ferrari_canny` (ε in force closure, minus the
+            wrench-space distance to force closure otherwise); ``"eps"`` — :func:`rtg.grasp.quality.ferrari_canny`
+            (0 without force closure). Misses and colliding grasps score :attr:`floor`.
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
     """
 
-    def __init__(self, name: str, dims: int, *, mu: float = 0.5, client: Any = None) -> None:
+    def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None) -> None:
+        if metric not in METRICS:
+            raise ConfigError(f"metric: expected one of {METRICS}, found {metric!r}")
         if name not in PRIMITIVES:
             raise ConfigError(f"object: expected one of {PRIMITIVES}, found {name!r}")
         if dims not in (2, 4):
@@ -94,18 +113,25 @@ class PrimitiveGraspProblem:
         from pybullet_utils import bullet_client
 
         from rtg.grasp.contacts import find_contacts_batch, gripper_collides
-        from rtg.grasp.quality import characteristic_length, ferrari_canny
+        from rtg.grasp.quality import DEFAULT_TORSION_RADIUS, characteristic_length, ferrari_canny, signed_ferrari_canny
         from rtg.grasp.types import GripperPose
         from rtg.sim.primitives import primitive_urdf
 
-        self._find, self._collides, self._fc, self._Pose = find_contacts_batch, gripper_collides, ferrari_canny, \
-            GripperPose
+        self._find, self._collides, self._Pose = find_contacts_batch, gripper_collides, GripperPose
+        self.metric = metric
+        self._fc = ferrari_canny if metric == "eps" else signed_ferrari_canny
         self._own = client is None
         self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT) if client is None else client
         self.body = self.client.loadURDF(str(primitive_urdf(name)), basePosition=[0, 0, 0], useFixedBase=True)
         lo, hi = (np.asarray(a, dtype=np.float64) for a in self.client.getAABB(self.body))
         self.name, self.dims, self.mu = name, dims, float(mu)
         self.torque_scale = 1.0 / characteristic_length(self.client, self.body)
+        if metric == "eps":
+            self.floor = 0.0
+        else:
+            # −min_i ‖w_i‖ ≥ −‖(n, λ((p − c) × n + μ r n))‖ ≥ −√(1 + λ²(D + μ r)²) with D the AABB diagonal
+            diag = float(np.linalg.norm(hi - lo))
+            self.floor = -1.05 * float(np.sqrt(1.0 + (self.torque_scale * (diag + mu * DEFAULT_TORSION_RADIUS)) ** 2))
         self.top = float(hi[2])
         self.height = float(hi[2] - lo[2])
         xy = np.column_stack([lo[:2] - 0.01, hi[:2] + 0.01])
@@ -148,19 +174,21 @@ class PrimitiveGraspProblem:
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         R, P = self.poses(X)
         contacts = self._find(self.client, self.body, R, P)
-        out = np.zeros(X.shape[0])
+        out = np.full(X.shape[0], self.floor)
         from scipy.spatial.transform import Rotation
 
         for i, con in enumerate(contacts):
             if con is None:
                 continue
-            eps = self._fc(con, self.mu, torque_scale=self.torque_scale)
-            if eps > 0:
+            q = self._fc(con, self.mu, torque_scale=self.torque_scale)
+            # ε: only a positive value can be spoilt by a collision (the rest already scores the floor 0);
+            # signed: every grasp with contacts has a value above the floor, so every one is checked
+            if q > self.floor:
                 pose = self._Pose(position=P[i], quaternion=Rotation.from_matrix(R[i]).as_quat(), frame="world",
                                   width=0.08)
                 if self._collides(self.client, pose, [self.body]):
-                    eps = 0.0
-            out[i] = eps
+                    q = self.floor
+            out[i] = max(q, self.floor)
         return out
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
@@ -214,6 +242,8 @@ class BenchConfig:
         seed: base seed; run r of every method uses ``np.random.default_rng([seed, r])``.
         n_init: initial design of the GP methods (the paper starts from one random trial).
         mu: friction coefficient.
+        metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
+        method_kwargs: extra keyword arguments per method name (override the tuned defaults).
     """
 
     objects: tuple[str, ...] = PRIMITIVES
@@ -226,6 +256,7 @@ class BenchConfig:
     seed: int = 0
     n_init: int = 3
     mu: float = 0.5
+    metric: str = "signed"
     method_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -235,6 +266,8 @@ class BenchConfig:
         for m in self.methods:
             if m not in BENCH_METHODS:
                 raise ConfigError(f"BenchConfig.methods: expected names from {sorted(BENCH_METHODS)}, found {m!r}")
+        if self.metric not in METRICS:
+            raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
@@ -273,7 +306,7 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     """
     from tqdm import tqdm
 
-    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu))
+    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric))
     total = len(cfg.dims) * len(cfg.objects) * len(cfg.methods) * cfg.repeats
     bar = tqdm(total=total, desc="bench bo", disable=not progress)
     results: dict = {}
@@ -300,22 +333,27 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                     secs[m] = time.perf_counter() - t1
                 y_found = max(float(np.nanmax(b)) for v in runs.values() for b in v)
                 y_star = max(y_grid, y_found)
+                if not y_star > 0:
+                    raise SearchError(f"{obj} ({dims}-D): no force-closure grasp found (optimum {y_star:g} <= 0); "
+                                      f"the levels (1 - p) * y* need y* > 0")
                 entry: dict = {"optimum": {"y_star": y_star, "y_grid": y_grid, "x_grid": x_star.tolist(),
                                            "grid_points": n_grid, "grid_seconds": grid_s,
                                            "optimum_source": "grid" if y_grid >= y_found else "search",
                                            "bounds": np.asarray(prob.bounds).tolist()}}
                 curves[dims][obj] = {}
                 for m, bests in runs.items():
-                    B = np.nan_to_num(np.array(bests), nan=0.0)  # (repeats, budget)
+                    floor = float(getattr(prob, "floor", 0.0))
+                    B = np.nan_to_num(np.array(bests), nan=floor)  # (repeats, budget)
                     tt = {}
                     for lev in LEVELS:
                         thr = (1.0 - int(lev) / 100.0) * y_star
                         hit = B >= thr - 1e-15
                         first = np.where(hit.any(axis=1), np.argmax(hit, axis=1) + 1, cfg.budget + 1)
                         tt[lev] = _summary(first.astype(float), cfg.budget)
-                    curve = np.median(B / y_star, axis=0) if y_star > 0 else np.zeros(cfg.budget)
-                    curves[dims][obj][m] = (curve, np.percentile(B / max(y_star, 1e-300), [25, 75], axis=0))
-                    entry[m] = {"trials_to": tt, "final_median": float(np.median(B[:, -1] / max(y_star, 1e-300))),
+                    Bn = np.maximum(B / y_star, 0.0)  # normalised; below force closure (≤ 0) shown as 0
+                    curve = np.median(Bn, axis=0)
+                    curves[dims][obj][m] = (curve, np.percentile(Bn, [25, 75], axis=0))
+                    entry[m] = {"trials_to": tt, "final_median": float(np.median(Bn[:, -1])),
                                 "curve_median": curve.round(5).tolist(), "seconds": secs[m]}
                 results[dims][obj] = entry
             finally:
@@ -365,16 +403,56 @@ def _plot(curves: dict, out: Path, budget: int) -> list[str]:
     return paths
 
 
+def _baselines(U: np.ndarray, y: np.ndarray, repeats: int) -> dict:
+    """Reference timings at the same size, same process, BLAS on one thread (ms, median of ``repeats``).
+
+    ``cholesky_ms``: one Cholesky factorisation + solve of an (n, n) Matérn matrix; ``sklearn_fit_ms``:
+    scikit-learn's ``GaussianProcessRegressor`` (Matérn-5/2 ARD × constant + white noise, normalize_y,
+    ``n_restarts_optimizer=0``) fit on the same data, when scikit-learn is importable (``None`` otherwise).
+    """
+    import scipy.linalg
+
+    n = U.shape[0]
+    D = np.sqrt(np.sum((U[:, None] - U[None]) ** 2, axis=2)) / 0.3
+    K = (1 + np.sqrt(5) * D + 5 / 3 * D**2) * np.exp(-np.sqrt(5) * D) + 1e-4 * np.eye(n)
+    chol = []
+    for _ in range(max(repeats, 20)):
+        t0 = time.perf_counter()
+        scipy.linalg.cho_solve(scipy.linalg.cho_factor(K, lower=True), y)
+        chol.append((time.perf_counter() - t0) * 1e3)
+    out: dict = {"cholesky_ms": float(np.median(chol)), "sklearn_fit_ms": None}
+    try:
+        import warnings
+
+        from sklearn.gaussian_process import GaussianProcessRegressor
+        from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
+    except ImportError:
+        return out
+    sk = []
+    for _ in range(max(1, repeats // 2)):
+        kern = ConstantKernel(1.0) * Matern(length_scale=np.full(U.shape[1], 0.3), nu=2.5) + WhiteKernel(1e-3)
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            GaussianProcessRegressor(kern, normalize_y=True, n_restarts_optimizer=0).fit(U, y)
+        sk.append((time.perf_counter() - t0) * 1e3)
+    out["sklearn_fit_ms"] = float(np.median(sk))
+    return out
+
+
 def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: int = 0) -> dict:
     """Milliseconds per search iteration (GP fit + acquisition maximisation) at ``n_obs`` observations.
 
     The history is ``n_obs`` Sobol points of a smooth 4-D test function with a periodic last dimension; each
     repeat times one ``_propose`` call of GP-UCB and EI with BLAS on one thread. Iterations alternate between
-    a warm-started refit and a multi-start refit (every ``refit_every`` = 5 rounds); both are reported and
-    ``ms_per_iter`` is the mean over one refit cycle.
+    a warm-started refit and a multi-start refit (every ``refit_every`` rounds); both are reported and
+    ``ms_per_iter`` is the mean over one refit cycle. Baselines measured in the same run
+    (:func:`_baselines`) give machine-independent ratios: ``ratio_cholesky`` = ms_per_iter / one Cholesky
+    solve of the same size, ``ratio_sklearn_fit`` = ms_per_iter / one scikit-learn GP fit of the same data.
 
     Returns:
-        ``{"ucb": {...}, "ei": {...}, "n_obs", "d"}`` with ``ms_warm``, ``ms_multistart``, ``ms_per_iter``.
+        ``{"ucb": {...}, "ei": {...}, "baseline": {...}, "n_obs", "d"}``; per method ``ms_warm``,
+        ``ms_multistart``, ``ms_per_iter``, ``ratio_cholesky``, ``ratio_sklearn_fit`` (None without sklearn).
     """
     rng = np.random.default_rng(seed)
     bounds = np.array([[0.0, 1.0]] * (d - 1) + [[-np.pi / 2, np.pi / 2]])
@@ -384,6 +462,9 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
     X = bounds[:, 0] + U * (bounds[:, 1] - bounds[:, 0])
     y = np.sin(3 * X[:, :-1]).sum(axis=1) + np.cos(2 * X[:, -1])
     out: dict = {"n_obs": n_obs, "d": d, "repeats": repeats}
+    with _single_thread_blas():
+        base = _baselines(U, y, repeats)
+    out["baseline"] = base
     for name, cls in (("ucb", GPUCB), ("ei", ExpectedImprovement)):
         s = cls(bounds, n_obs + 1, periodic={d - 1: np.pi})
         s._reset(rng)
@@ -395,8 +476,10 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
                 dt = (time.perf_counter() - t0) * 1e3
                 (multi if r % s.refit_every == 0 else warm).append(dt)
         mw, mm = float(np.median(warm)), float(np.median(multi))
-        out[name] = {"ms_warm": mw, "ms_multistart": mm,
-                     "ms_per_iter": ((s.refit_every - 1) * mw + mm) / s.refit_every}
+        per = ((s.refit_every - 1) * mw + mm) / s.refit_every
+        out[name] = {"ms_warm": mw, "ms_multistart": mm, "ms_per_iter": per,
+                     "ratio_cholesky": per / base["cholesky_ms"],
+                     "ratio_sklearn_fit": None if base["sklearn_fit_ms"] is None else per / base["sklearn_fit_ms"]}
     return out
 
 

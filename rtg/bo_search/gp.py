@@ -147,6 +147,9 @@ class GaussianProcess:
         # distance factor for periodic dims: d = c · |sin(π Δx / p)|, c = p / (π span)
         self._pfreq = np.where(self._per, np.pi / np.where(self._per, self.periods, 1.0), 0.0)
         self._pscale = np.where(self._per, 1.0 / (self._pfreq * self._span + ~self._per), 1.0)
+        self._idx_lin = np.nonzero(~self._per)[0]
+        self._idx_per = np.nonzero(self._per)[0]
+        self._ang = 2.0 * self._pfreq[self._idx_per] * self._span[self._idx_per]
         self.lengthscales_ = np.full(self.d, 0.3)
         self.signal_var_ = 1.0
         self.noise_var_ = 1e-4
@@ -197,16 +200,14 @@ class GaussianProcess:
         """Embedding whose squared Euclidean distances are r²: (n, d') with d' = d + number of periodic dims.
 
         A periodic dimension becomes ``(c/2ℓ)(cos 2πx/p, sin 2πx/p)`` (chord² = 4 sin²(πΔx/p)), the others ``u/ℓ``.
+        Columns: the non-periodic dimensions in order, then the cosines, then the sines of the periodic ones.
         """
-        cols = []
-        for i in range(self.d):
-            if self._per[i]:
-                ang = 2.0 * self._pfreq[i] * self._span[i] * A[:, i]
-                c = 0.5 * self._pscale[i] / ls[i]
-                cols += [c * np.cos(ang), c * np.sin(ang)]
-            else:
-                cols.append(A[:, i] / ls[i])
-        return np.column_stack(cols)
+        if not self._idx_per.size:
+            return A / ls
+        lin = A[:, self._idx_lin] / ls[self._idx_lin]
+        ang = A[:, self._idx_per] * self._ang
+        c = 0.5 * self._pscale[self._idx_per] / ls[self._idx_per]
+        return np.hstack([lin, c * np.cos(ang), c * np.sin(ang)])
 
     def _cross_r2(self, A: np.ndarray, B: np.ndarray, ls: np.ndarray) -> np.ndarray:
         """r² between unit inputs A (n, d) and B (m, d): (n, m) float64, via one matrix product."""
@@ -380,7 +381,8 @@ class GaussianProcess:
         hi = np.array([b[1] for b in bnds])
         starts = [np.clip(self.log_params, lo, hi)]
         default = np.concatenate([np.full(self.d, np.log(0.3)), [0.0, np.log(1e-3)]])
-        if not np.allclose(starts[0], default):
+        # the default start joins the warm start on multi-start rounds (and on the first fit) only
+        if (n_restarts > 0 or not self._fitted) and not np.allclose(starts[0], default):
             starts.append(np.clip(default, lo, hi))
         if n_restarts > 0:
             if rng is None:

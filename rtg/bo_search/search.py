@@ -22,7 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.stats import qmc
+from scipy.stats import norm, qmc, rankdata
 
 from rtg.bo_search.acquisition import expected_improvement, srinivas_beta, ucb
 from rtg.bo_search.gp import GaussianProcess, GPConfig, _periods, as_bounds
@@ -30,9 +30,28 @@ from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.errors import ConfigError, SearchError
 
 __all__ = ["SearchResult", "Search", "GPUCB", "ExpectedImprovement", "RandomSearch", "CEM", "fit_gmm",
-           "initial_design"]
+           "initial_design", "warp_outputs", "WARPS"]
 
 Objective = Callable[[np.ndarray], np.ndarray]
+
+WARPS = ("none", "rank")
+
+
+def warp_outputs(y: np.ndarray, kind: str) -> np.ndarray:
+    """Monotone output warping applied before the GP fit: (n,) -> (n,) float64.
+
+    * ``"none"``: y unchanged (the GP standardises it).
+    * ``"rank"``: the Gaussian copula ``Φ⁻¹((rank − ½) / n)`` with tied values sharing their mean rank
+      (Salinas et al. 2020). It keeps the order of the observations and nothing else, so a deep floor
+      (misses, collisions, points outside a mask) or a heavy tail cannot flatten the structure near the top.
+      The incumbent is unchanged (a monotone map keeps the argmax); acquisitions work on the warped scale.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    if kind == "none":
+        return y
+    if kind == "rank":
+        return norm.ppf((rankdata(y, method="average") - 0.5) / y.size)
+    raise ConfigError(f"warp: expected one of {WARPS}, found {kind!r}")
 
 _CONTROLLER: object = None
 
@@ -260,8 +279,12 @@ class _GPSearch(Search):
 
     def __init__(self, bounds: object, budget: int = 50, *, n_init: int | None = None, batch_size: int = 1,
                  periodic: object = None, init: str = "sobol", gp_config: GPConfig | None = None,
-                 inner: InnerConfig | None = None, refit_every: int = 5, n_candidates: int = 3) -> None:
+                 inner: InnerConfig | None = None, refit_every: int = 5, n_candidates: int = 3,
+                 warp: str = "none") -> None:
         super().__init__(bounds, budget, n_init=n_init, batch_size=batch_size, periodic=periodic, init=init)
+        if warp not in WARPS:
+            raise ConfigError(f"warp: expected one of {WARPS}, found {warp!r}")
+        self.warp = warp
         self.gp_config = gp_config or GPConfig()
         self.inner = inner or InnerConfig()
         if refit_every < 1 or n_candidates < 0:
@@ -283,7 +306,7 @@ class _GPSearch(Search):
         ok = np.isfinite(y)
         if ok.sum() < 2:
             return rng.uniform(size=(q, self.d))
-        Uf, yf = U[ok], y[ok]
+        Uf, yf = U[ok], warp_outputs(y[ok], self.warp)
         restarts = self.gp_config.n_restarts if self._round % self.refit_every == 0 else 0
         self._round += 1
         gp = self._gp.fit(Uf, yf, rng=rng, n_restarts=restarts)
@@ -309,7 +332,8 @@ class GPUCB(_GPSearch):
         beta: a fixed β ≥ 0, or ``"srinivas"`` for the schedule :func:`~rtg.bo_search.acquisition.srinivas_beta`
             (t = number of the evaluation being chosen; ``beta_scale`` = 0.2, δ = 0.1).
         beta_scale: multiplier of the Srinivas schedule.
-        Other arguments: see :class:`Search` and ``_GPSearch`` (gp_config, inner, refit_every, n_candidates).
+        Other arguments: see :class:`Search` and ``_GPSearch`` (gp_config, inner, refit_every, n_candidates,
+            warp: output warping before the fit, :func:`warp_outputs`).
     """
 
     name = "ucb"

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.optimize
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
@@ -46,6 +47,8 @@ __all__ = [
     "GraspQuality",
     "contact_wrenches",
     "ferrari_canny",
+    "signed_ferrari_canny",
+    "hull_distance",
     "force_closure",
     "characteristic_length",
     "evaluate_grasp",
@@ -173,6 +176,118 @@ def ferrari_canny(
         torsion_radius=torsion_radius,
     )
     return _epsilon(W)
+
+
+def _ldp_distance(A: np.ndarray, b: np.ndarray) -> float:
+    """Distance from the origin to the polytope ``{x : A x + b ≤ 0}`` (A (F, n), b (F,)) by least-distance
+    programming (Lawson & Hanson 1974, ch. 23): NNLS of ``[Aᵀ; −bᵀ] u ≈ e_{n+1}``; the nearest point is
+    ``x = −r[:n] / r[n]`` with the residual r. Exact up to the NNLS tolerance; 0 when the origin is inside.
+    """
+    n = A.shape[1]
+    if np.all(b <= 0.0):
+        return 0.0
+    E = np.vstack([-A.T, b[None, :]])  # G = −A, h = b: G x ≥ h  ⇔  A x + b ≤ 0
+    f = np.zeros(n + 1)
+    f[n] = 1.0
+    u, _ = scipy.optimize.nnls(E, f, maxiter=50 * E.shape[1])
+    r = E @ u - f
+    if abs(r[n]) < 1e-300:
+        raise GraspError("hull_distance: least-distance programme reported an empty polytope")
+    x = -r[:n] / r[n]
+    return float(np.linalg.norm(x))
+
+
+def _min_norm_point_distance(points: np.ndarray) -> float:
+    """Distance from the origin to conv(points) (M, n) as the simplex QP min ‖Pᵀλ‖², λ ≥ 0, Σλ = 1 (SLSQP).
+
+    Used only when Qhull cannot build the hull (degenerate, lower-dimensional point sets).
+    """
+    P = np.asarray(points, dtype=np.float64)
+    m = P.shape[0]
+    G = P @ P.T
+    lam0 = np.full(m, 1.0 / m)
+    res = scipy.optimize.minimize(
+        lambda lam: (float(lam @ G @ lam), 2.0 * G @ lam), lam0, jac=True, method="SLSQP",
+        bounds=[(0.0, 1.0)] * m, constraints=[{"type": "eq", "fun": lambda lam: np.sum(lam) - 1.0,
+                                                "jac": lambda lam: np.ones(m)}],
+        options={"maxiter": 500, "ftol": 1e-16},
+    )
+    lam = np.clip(res.x, 0.0, None)
+    lam /= max(lam.sum(), 1e-300)
+    return float(np.linalg.norm(P.T @ lam))
+
+
+def hull_distance(points: np.ndarray) -> float:
+    """Signed distance of the origin to the convex hull of ``points``: + inside (distance to the nearest
+    facet, the Ferrari–Canny ε), − outside (minus the Euclidean distance to the nearest point of the hull).
+
+    Inside, the value is ``min_f −b_f`` over Qhull's facets ``a_f·x + b_f ≤ 0`` (unit ``a_f``). Outside, the
+    nearest point of the hull may lie on a facet, an edge or a vertex, so the largest facet violation is only
+    a lower bound of the distance; the exact distance is the least-distance programme over the facets
+    (:func:`_ldp_distance`). A degenerate (lower-dimensional) hull has no interior: the value is
+    ``−(distance to the hull)``, 0 when the origin lies in it, computed as a simplex QP.
+
+    Args:
+        points: (M, n) float64, M ≥ 1.
+
+    Returns:
+        Signed distance, in the units of the points.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[0] < 1 or not np.all(np.isfinite(P)):
+        raise InputError(f"points: expected a finite (M, n) array with M >= 1, found shape {P.shape}")
+    try:
+        hull = ConvexHull(P)
+    except (QhullError, ValueError):
+        return -_min_norm_point_distance(P)
+    A, b = hull.equations[:, :-1], hull.equations[:, -1]
+    inside = float((-b).min())
+    if inside > 1e-12:
+        return inside
+    return -_ldp_distance(A, b)
+
+
+def signed_ferrari_canny(
+    contacts: Contacts | None,
+    mu: float,
+    *,
+    torque_scale: float,
+    n_edges: int = 8,
+    soft_fingers: bool = True,
+    torsion_radius: float = DEFAULT_TORSION_RADIUS,
+) -> float:
+    """Signed Ferrari–Canny quality: ε in force closure, minus the origin's distance to the hull otherwise.
+
+    The wrench-space metric "able to evaluate both force-closure and non-force-closure grasps" of
+    Ciocarlie et al. (used by the seed paper 000): with the primitive wrenches W of
+    :func:`contact_wrenches`,
+
+    * ε > 0 (origin strictly inside conv W): the value is ε, exactly :func:`ferrari_canny`;
+    * otherwise: ``−min_{w ∈ conv W} ‖w‖`` ≤ 0, how far the best unit-effort wrench combination is from
+      balancing (0 on the boundary), via :func:`hull_distance`.
+
+    The value is continuous in the wrenches across the force-closure boundary and non-decreasing in μ (the
+    hull grows with μ). It is bounded below by ``−min_i ‖w_i‖`` (the distance to a hull is at most the
+    distance to any of its points).
+
+    Args:
+        contacts: the contacts; ``None`` (a missed grasp, no wrench at all) returns ``-inf`` — callers choose
+            their own finite floor for misses.
+        mu, torque_scale, n_edges, soft_fingers, torsion_radius: as :func:`ferrari_canny`.
+
+    Returns:
+        Signed quality (scaled wrench units, as ε).
+    """
+    if contacts is None:
+        return -math.inf
+    W = contact_wrenches(
+        contacts, mu, torque_scale=torque_scale, n_edges=n_edges, soft_fingers=soft_fingers,
+        torsion_radius=torsion_radius,
+    )
+    if soft_fingers and len(contacts.points) == 2 and not force_closure(contacts, mu):
+        # as ferrari_canny: no force closure means ε = 0, so only the outside distance is left (≤ 0)
+        return min(hull_distance(W), 0.0)
+    return hull_distance(W)
 
 
 def force_closure(contacts: Contacts | None, mu: float) -> bool:

@@ -212,6 +212,7 @@ class ShardResult:
         row_image: (M,) int64 index into ``images`` of each row (when ``keep_images``).
         grasps: (M, 4) float64 image grasps of the rows (when ``keep_images``).
         row_source: (M,) uint8 where each row's grasp came from: 0 uniformly random in the mask, 1 antipodal.
+        row_collides: (M,) bool whether the open gripper of each row collides (all labels 0 then).
     """
 
     index: int
@@ -222,6 +223,7 @@ class ShardResult:
     row_image: np.ndarray | None = None
     grasps: np.ndarray | None = None
     row_source: np.ndarray | None = None
+    row_collides: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------------------------- objects
@@ -528,6 +530,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     row_images: list[np.ndarray] = []
     all_grasps: list[np.ndarray] = []
     sources: list[np.ndarray] = []
+    collisions: list[np.ndarray] = []
     t0 = time.perf_counter()
     # The world's own episode camera is never used here: make it 8×8 so that the render inside reset() is free.
     world = World(SimConfig(num_objects=1, objects=(spec.object_name,), object_split=cfg.split, with_robot=False,
@@ -630,6 +633,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                 counts["random"] += len(g_rand)
                 counts["antipodal"] += len(g_anti)
                 counts["collisions"] += int(collides.sum())
+                collisions.append(collides)
                 sources.append(np.repeat(np.array([0, 1], np.uint8), [len(g_rand), len(g_anti)]))
                 if spec.keep_images:
                     row_images.append(np.full(m, len(images), dtype=np.int64))
@@ -643,6 +647,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
         arrays = _empty_arrays(cfg.physics)
     result = ShardResult(k, arrays, timings, counts)
     result.row_source = np.concatenate(sources) if sources else np.zeros(0, np.uint8)
+    result.row_collides = np.concatenate(collisions) if collisions else np.zeros(0, bool)
     if spec.keep_images:
         H, W = cfg.image_height, cfg.image_width
         result.images = np.stack(images) if images else np.zeros((0, H, W), np.float32)

@@ -20,7 +20,7 @@ import numpy as np
 from rtg.errors import RtgError
 from rtg.pipeline.config import EpisodeConfig, EpisodeResult
 
-__all__ = ["run_episode", "ground_truth_target"]
+__all__ = ["run_episode", "ground_truth_target", "reach_and_grasp", "StageFailed"]
 
 _log = logging.getLogger(__name__)
 
@@ -33,7 +33,9 @@ COLLISION_DISPLACEMENT = 0.005
 MIN_VISIBLE_PX = 40
 
 
-class _StageFailed(Exception):
+class StageFailed(Exception):
+    """A stage failed; ``stage`` names it and ``reason`` says why (ends the episode cleanly)."""
+
     def __init__(self, stage: str, reason: str) -> None:
         super().__init__(reason)
         self.stage, self.reason = stage, reason
@@ -148,7 +150,7 @@ def run_episode(config: EpisodeConfig, *, model=None, discovery=None) -> Episode
             recorder.add_title(draw_detection_and_grasp(obs.rgb, None, None, obs.K))
             world.add_step_hook(recorder)
         _run_stages(config, world, obs, res, model, discovery, recorder)
-    except _StageFailed as f:
+    except StageFailed as f:
         res.failed_stage, res.reason = f.stage, f.reason
     except Exception as exc:  # noqa: BLE001 - the run must go on; the reason is recorded
         res.failed_stage = _current_stage(res)
@@ -181,8 +183,6 @@ def _current_stage(res: EpisodeResult) -> str:
 def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, discovery, recorder=None) -> None:
     from rtg.detect import GrabCutDiscovery, mask_iou, select
     from rtg.errors import DetectionFailed
-    from rtg.grasp import image_grasp_to_pose
-    from rtg.trajectory.execute import execute_reach
 
     rng = np.random.default_rng([config.seed, 7])
     timings = res.timings
@@ -199,13 +199,13 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
         try:
             det = select(detections, _to_query(query), K=obs.K)
         except DetectionFailed as exc:
-            raise _StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
+            raise StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
     if target is None:
-        raise _StageFailed("discovered", f"no object in the scene matches {query!r}")
+        raise StageFailed("discovered", f"no object in the scene matches {query!r}")
     res.iou = float(mask_iou(det.mask, obs.seg == target.id))
     res.discovered = res.iou >= 0.5
     if not res.discovered:
-        raise _StageFailed("discovered", f"selected detection has IoU {res.iou:.2f} < 0.5 with the target")
+        raise StageFailed("discovered", f"selected detection has IoU {res.iou:.2f} < 0.5 with the target")
 
     # ---- grasp planning
     with _timed(timings, "load_model"):
@@ -221,7 +221,7 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
             plan = plan_grasp(obs.depth, mask, partial(model.predict, obs.depth), method=config.search,
                               budget=config.budget, rng=rng, K=obs.K)
         except RtgError as exc:
-            raise _StageFailed("planned", f"grasp planning failed: {exc}") from exc
+            raise StageFailed("planned", f"grasp planning failed: {exc}") from exc
     res.grasp = [float(x) for x in plan.grasp]
     if recorder is not None:
         from rtg.eval.video import draw_detection_and_grasp
@@ -229,13 +229,32 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
         recorder.add_title(draw_detection_and_grasp(obs.rgb, det.mask, plan.grasp, obs.K))
     res.quality = float(plan.quality)
     res.quality_evaluations = int(np.sum(plan.inside))
-    pose = image_grasp_to_pose(plan.grasp, obs.K, obs.T_world_cam)
-    _, q_home = world.robot.tcp_pose()
-    from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, pregrasp_position
+    reach_and_grasp(config, world, obs, plan.grasp, _obstacles_from(detections, det, obs),
+                    world.object_ids[target.id], res)
 
-    quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
+
+def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstacles, target_body: int,
+                    res: EpisodeResult) -> None:
+    """Stages 4–5 for a given image grasp: pre-grasp reach, then approach, close, lift, hold.
+
+    Fills ``res`` (``pose``, ``reached``, ``reach_error``, ``grasped``, timings) and raises the internal
+    stage failure on the first stage that fails. Used by :func:`run_episode` and the gymnasium env.
+
+    Args:
+        grasp: (4,) image grasp [u px, v px, z m, θ rad] in ``obs``'s camera.
+        obstacles: ``rtg.trajectory.reaching.Obstacles`` to avoid on the way to the pre-grasp pose.
+        target_body: PyBullet body id of the object to lift.
+    """
     from scipy.spatial.transform import Rotation
 
+    from rtg.grasp import image_grasp_to_pose
+    from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, pregrasp_position
+    from rtg.trajectory.execute import execute_reach
+
+    timings = res.timings
+    pose = image_grasp_to_pose(np.asarray(grasp, float), obs.K, obs.T_world_cam)
+    _, q_home = world.robot.tcp_pose()
+    quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
     R = Rotation.from_quat(quat).as_matrix()
     position = np.asarray(pose.position, float)
     pre = pregrasp_position(position, R, config.pregrasp_offset)
@@ -245,7 +264,10 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     res.attempted["reached"] = True
     before = {b: world.object_pose(b)[0] for b in world.object_ids}
     with _timed(timings, "reach"):
-        ex = execute_reach(world, pre, quat, _obstacles_from(detections, det, obs))
+        try:
+            ex = execute_reach(world, pre, quat, obstacles)
+        except RtgError as exc:
+            raise StageFailed("reached", f"no reach to the pre-grasp pose: {exc}") from exc
     moved = [
         b for b in world.object_ids if np.linalg.norm(world.object_pose(b)[0] - before[b]) > COLLISION_DISPLACEMENT
     ]
@@ -262,18 +284,18 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
             why.append("touched the table")
         if moved:
             why.append(f"pushed {len(moved)} object(s)")
-        raise _StageFailed("reached", "; ".join(why))
+        raise StageFailed("reached", "; ".join(why))
 
     # ---- grasping
     res.attempted["grasped"] = True
     with _timed(timings, "grasp"):
-        g = execute_grasp(world, position, quat, world.object_ids[target.id], lift_height=config.lift_height,
+        g = execute_grasp(world, position, quat, target_body, lift_height=config.lift_height,
                           speed=config.approach_speed, force=config.grip_force)
     res.grasped = g.grasped
     if not g.grasped:
         if g.closed_width < 0.002:
-            raise _StageFailed("grasped", "the gripper closed on nothing")
-        raise _StageFailed(
+            raise StageFailed("grasped", "the gripper closed on nothing")
+        raise StageFailed(
             "grasped", f"object not held: its bottom is {g.object_bottom - world.table_height:.3f} m above the table"
         )
 

@@ -18,7 +18,9 @@ from rtg.grasp.quality import (
     evaluate_grasps,
     ferrari_canny,
     force_closure,
+    hull_distance,
     robust_ferrari_canny,
+    signed_ferrari_canny,
 )
 from rtg.grasp.types import GripperPose
 
@@ -222,3 +224,97 @@ def test_batched_labels_equal_one_at_a_time(scene: Scene) -> None:
         assert single.ferrari_canny == pytest.approx(b.ferrari_canny, rel=1e-9, abs=1e-12)
         assert single.robust_ferrari_canny == pytest.approx(b.robust_ferrari_canny, rel=1e-9, abs=1e-12)
     assert any(b.robust_ferrari_canny > 0 for b in batch)
+
+
+# ---------------------------------------------------------------------- signed ε (additive option)
+
+
+def _qp_distance(P: np.ndarray) -> float:
+    """Independent reference on the *vertex* form (the module uses Qhull's facets): min ‖Pᵀλ‖ over the
+    simplex, the constraint Σλ = 1 enforced by a heavily weighted extra NNLS row (ρ = 1e4), then λ normalised."""
+    from scipy.optimize import nnls
+
+    rho = 1e4
+    M = np.vstack([P.T, rho * np.ones((1, P.shape[0]))])
+    t = np.zeros(P.shape[1] + 1)
+    t[-1] = rho
+    lam, _ = nnls(M, t, maxiter=100 * P.shape[0])
+    return float(np.linalg.norm(P.T @ (lam / lam.sum())))
+
+
+def test_hull_distance_closed_forms() -> None:
+    corners = np.array(np.meshgrid(*[[0.0, 1.0]] * 6, indexing="ij")).reshape(6, -1).T  # unit 6-cube
+    # origin at the centre: inscribed distance 0.5
+    assert hull_distance(corners - 0.5) == pytest.approx(0.5, abs=1e-12)
+    # origin 1 below the middle of a facet: nearest point on the facet, distance 1
+    shifted = corners - 0.5
+    shifted[:, 0] += 1.5
+    assert hull_distance(shifted) == pytest.approx(-1.0, abs=1e-9)
+    # origin beyond a vertex (cube [1, 2]^6): nearest point is the vertex (1, …, 1), distance √6 — the largest
+    # facet-plane violation (1) would underestimate it
+    assert hull_distance(corners + 1.0) == pytest.approx(-math.sqrt(6.0), abs=1e-9)
+    # origin beyond an edge of [1, 2]² × [−½, ½]⁴: distance √2
+    e = corners.copy()
+    e[:, 2:] -= 0.5
+    e[:, :2] += 1.0
+    assert hull_distance(e) == pytest.approx(-math.sqrt(2.0), abs=1e-9)
+    # a degenerate (planar) set in 6-D: no interior; 0 when the origin is in it, −distance otherwise
+    sq = np.zeros((4, 6))
+    sq[:, :2] = [[-1, -1], [1, -1], [1, 1], [-1, 1]]
+    assert hull_distance(sq) == pytest.approx(0.0, abs=1e-7)
+    sq[:, 3] = 0.7
+    assert hull_distance(sq) == pytest.approx(-0.7, abs=1e-7)
+    with pytest.raises(InputError):
+        hull_distance(np.full((3, 6), np.nan))
+
+
+def test_hull_distance_matches_a_qp_outside() -> None:
+    rng = np.random.default_rng(11)
+    for _ in range(8):
+        P = rng.normal(size=(20, 6)) + 2.5 * rng.normal(size=6)
+        ref = _qp_distance(P)
+        d = hull_distance(P)
+        if ref > 1e-6:
+            assert d == pytest.approx(-ref, rel=1e-5, abs=1e-8)
+        else:
+            assert d >= -1e-8
+
+
+def test_signed_epsilon_equals_epsilon_in_force_closure_and_minus_distance_outside() -> None:
+    rng = np.random.default_rng(12)
+    n_pos = n_neg = 0
+    for _ in range(80):
+        ct = _random_contacts(rng, 0.35)
+        mu = float(rng.uniform(0.2, 0.8))
+        s = signed_ferrari_canny(ct, mu, torque_scale=SCALE)
+        e = ferrari_canny(ct, mu, torque_scale=SCALE)
+        W = contact_wrenches(ct, mu, torque_scale=SCALE)
+        assert s >= -np.min(np.linalg.norm(W, axis=1)) - 1e-12  # the documented lower bound
+        if e > 0:
+            n_pos += 1
+            assert s == e
+        else:
+            n_neg += 1
+            assert s <= 0.0
+            if n_neg <= 12:  # the QP reference is slow: check a dozen
+                assert s == pytest.approx(-_qp_distance(W), rel=1e-6, abs=1e-9)
+    assert n_pos > 5 and n_neg > 20
+    assert signed_ferrari_canny(None, 0.5, torque_scale=SCALE) == -math.inf
+
+
+def test_signed_epsilon_monotone_in_friction_and_rigid_invariant() -> None:
+    rng = np.random.default_rng(13)
+    mus = np.linspace(0.0, 1.0, 11)
+    for seed in range(5):
+        ct = _random_contacts(rng, 0.25)
+        s = np.array([signed_ferrari_canny(ct, float(m), torque_scale=SCALE) for m in mus])
+        assert np.all(np.diff(s) >= -1e-9)
+        assert s[0] < 0  # frictionless: never force closure, and strictly away from it
+        T = np.eye(4)
+        T[:3, :3] = Rotation.random(random_state=seed).as_matrix()
+        T[:3, 3] = rng.uniform(-1, 1, 3)
+        moved = ct.transformed(T)
+        for m in (0.3, 0.7):
+            a = signed_ferrari_canny(ct, m, torque_scale=SCALE)
+            b = signed_ferrari_canny(moved, m, torque_scale=SCALE)
+            assert b == pytest.approx(a, rel=1e-7, abs=1e-10)
