@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from rtg.errors import ConfigError
 from rtg.parallel import make_executor, run_all
 
 
-def _square(x: int) -> int:
-    return x * x
-
-
 @pytest.mark.parametrize("workers", [1, 2])
 def test_executors_agree(workers):
     ex = make_executor("process", workers=workers)
     try:
-        assert run_all(ex, _square, range(7)) == [i * i for i in range(7)]
+        # a library function: spawned workers can import it (test modules are not importable there)
+        assert run_all(ex, math.factorial, range(7)) == [1, 1, 2, 6, 24, 120, 720]
     finally:
         ex.close()
 

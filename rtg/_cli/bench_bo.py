@@ -45,6 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed")
     parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
                         help="objective: signed Ferrari-Canny (default) or plain epsilon")
+    parser.add_argument("--warp", choices=("rank", "none"), default="rank",
+                        help="output warping of the GP methods (default rank: Gaussian copula)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -53,7 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
-                      budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric)
+                      budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
+                      warp=args.warp)
     t0 = time.perf_counter()
     out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out)
     if not args.no_overhead:

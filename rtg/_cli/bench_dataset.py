@@ -6,8 +6,13 @@ the 2-worker figure suffers from other jobs, see ``loadavg_*``); positive rate (
 ``--physics-objects N`` the confusion table of the physics label against the robust-metric label and
 their agreement (target >= 80 %).
 
-JSON keys: ``grasps``, ``shards``, ``seconds``, ``grasps_per_second``, ``grasps_per_second_per_core`` (per
-worker count), ``scaling_efficiency``, ``identical_across_workers``, ``positive_rate``,
+Each count is timed ``--repeats`` rounds, interleaved; the best round counts (other jobs on a shared
+machine only ever slow a round down).
+
+JSON keys: ``grasps``, ``shards``, ``repeats``, ``seconds_all_rounds``, ``seconds`` (best round),
+``grasps_per_second``, ``grasps_per_second_per_core``, ``grasps_per_cpu_second`` (per worker count; CPU
+time of the jobs, unaffected by other jobs on the machine), ``scaling_efficiency``,
+``identical_across_workers``, ``positive_rate``,
 ``positive_rate_by_source``, ``rows_by_source``, ``ferrari_canny_positive_rate``, ``force_closure_rate``,
 ``collision_rate``, ``time_fraction``, ``seconds_per_grasp_by_stage``, ``cpu_count``, ``loadavg_before``,
 ``loadavg_after``, ``config``, and ``physics`` (``grasps``, ``confusion``, ``agreement``,
@@ -32,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--physics-objects", type=int, default=0,
                         help="objects of a separate physics-label run for the confusion table (default 0 = off)")
     parser.add_argument("--physics-grasps-per-image", type=int, default=20)
+    parser.add_argument("--repeats", type=int, default=3, help="timed rounds; the best of each counts (default 3)")
     parser.add_argument("--seed", type=int, default=0)
     add_json_argument(parser)
 
@@ -43,6 +49,6 @@ def run(args: argparse.Namespace) -> int:
     gen = GenerateConfig(split=args.split, num_objects=args.objects, poses_per_object=args.poses,
                          cameras_per_pose=args.cameras, grasps_per_image=args.grasps_per_image, seed=args.seed)
     cfg = DatasetBenchConfig(generate=gen, physics_objects=args.physics_objects,
-                             physics_grasps_per_image=args.physics_grasps_per_image)
+                             physics_grasps_per_image=args.physics_grasps_per_image, repeats=args.repeats)
     emit(run_dataset_benchmark(cfg), args.json)
     return 0

@@ -12,8 +12,9 @@ JSON keys (printed, and written to ``--json PATH``): ``grasp`` {``u``, ``v`` (pi
 (GQ-CNN success probability)} or null; ``pose_camera`` {``position`` (3,) m, ``quaternion`` (4,) x y z w}:
 the Panda TCP pose in the camera frame (OpenCV axes; +z approach = optical axis, +y jaw axis) or null;
 ``detection`` {``bbox`` [x0, y0, x1, y1] pixels (x1, y1 exclusive), ``area_px``} or null; ``timings``
-{``load``, ``validate``, ``model``, ``discover``, ``select``, ``search``, ``pose``, ``total``: seconds
-(stages that did not run are absent)}; ``reason`` only when there is no grasp.
+{``load`` (reading the files), ``validate``, ``model`` (importing torch, loading the checkpoint),
+``discover``, ``select``, ``search``, ``pose``, ``total``: seconds (stages that did not run are absent)};
+``reason`` only when there is no grasp.
 
 Exit status: 0 with a grasp or with an explicit "no grasp" result (``reason``); 1 on bad input (one-line
 error). ``--out DIR`` writes ``plan.png`` (mask, jaw line, centre and approach marker drawn on the colour
@@ -74,6 +75,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default=None, metavar="CKPT",
                         help="GQ-CNN checkpoint or training run folder (default: the shipped data/models/gqcnn-cpu.pt)")
     parser.add_argument("--seed", type=int, default=0, help="seed of discovery and search (default 0)")
+    parser.add_argument("--threads", type=int, default=1, metavar="T",
+                        help="torch CPU threads (default 1: the search scores a few grasps at a time, which one "
+                             "thread does fastest on a shared machine)")
     parser.add_argument("--out", default=None, metavar="DIR", help="write plan.png and plan.json into DIR")
     add_json_argument(parser)
 
@@ -84,6 +88,11 @@ def run(args: argparse.Namespace) -> int:
     query = parse_query(args.query)
     if args.seed < 0:
         raise ConfigError(f"--seed: expected an int >= 0, found {args.seed}")
+    if args.threads < 1:
+        raise ConfigError(f"--threads: expected an int >= 1, found {args.threads}")
+    import torch
+
+    torch.set_num_threads(args.threads)
     result, images = plan_files(args.depth, args.intrinsics, args.color, depth_scale=args.depth_scale,
                                 query=query, search=args.search, budget=args.budget, model=args.model,
                                 rng=args.seed)

@@ -14,12 +14,14 @@ from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import (
     CEM,
     GPUCB,
+    WARPS,
     ExpectedImprovement,
     RandomSearch,
     Search,
     SearchResult,
     fit_gmm,
     initial_design,
+    warp_outputs,
 )
 
 __all__ = [
@@ -40,6 +42,8 @@ __all__ = [
     "CEM",
     "fit_gmm",
     "initial_design",
+    "warp_outputs",
+    "WARPS",
     "TestFunction",
     "BRANIN",
     "HARTMANN3",

@@ -46,7 +46,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
+from rtg.bo_search.search import CEM, GPUCB, WARPS, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
 from rtg.errors import ConfigError, SearchError
 
 __all__ = [
@@ -243,6 +243,8 @@ class BenchConfig:
         n_init: initial design of the GP methods (the paper starts from one random trial).
         mu: friction coefficient.
         metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
+        warp: output warping of the GP methods (``"rank"``: Gaussian copula, the tuned default for every
+            object; ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
     """
 
@@ -257,6 +259,7 @@ class BenchConfig:
     n_init: int = 3
     mu: float = 0.5
     metric: str = "signed"
+    warp: str = "rank"
     method_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -266,6 +269,8 @@ class BenchConfig:
         for m in self.methods:
             if m not in BENCH_METHODS:
                 raise ConfigError(f"BenchConfig.methods: expected names from {sorted(BENCH_METHODS)}, found {m!r}")
+        if self.warp not in WARPS:
+            raise ConfigError(f"BenchConfig.warp: expected one of {WARPS}, found {self.warp!r}")
         if self.metric not in METRICS:
             raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
         for d in self.dims:
@@ -280,6 +285,7 @@ def _make(method: str, problem: GraspQualityProblem, cfg: BenchConfig) -> Search
     kw: dict = {"periodic": problem.periodic or None}
     if method in ("ucb", "ei"):
         kw["n_init"] = cfg.n_init
+        kw["warp"] = cfg.warp
     kw.update(cfg.method_kwargs.get(method, {}))
     return BENCH_METHODS[method](problem.bounds, cfg.budget, **kw)
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rtg.bo_search.optimize import InnerConfig
 from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, SearchResult
 from rtg.errors import ConfigError, InputError, SearchError
 
@@ -42,14 +43,22 @@ class GraspSearchConfig:
         depth_offset_max: largest gripper depth below the surface, metres.
         outside_value: score of a grasp whose centre pixel is outside the mask (not passed to quality_fn).
         bbox_margin_px: pixels added around the mask's bounding box on each side (clipped to the image).
-        batch_size: points per search round (q); the quality function sees one batch per round.
+        batch_size: points per search round (q) after the initial design; the quality function sees one batch
+            per round. The default 5 turns a budget of 50 into 10 calls of the quality function (the GQ-CNN's
+            batched forward pass costs about as much for 5 crops as for 1) and 9 GP fits instead of 45; the
+            batch is filled by the kriging believer.
+        direct_maxfun: DIRECT evaluations per dimension in each acquisition maximisation of the GP methods
+            (:class:`~rtg.bo_search.optimize.InnerConfig`; 25 · 4 = 100 here, against the generic default
+            50 · d, because the 256-point random batch, the incumbents and the L-BFGS-B polish cover the
+            rest); ignored when ``inner=`` is passed to :func:`plan_grasp`.
     """
 
     depth_offset_min: float = 0.005
     depth_offset_max: float = 0.05
     outside_value: float = 0.0
     bbox_margin_px: float = 0.0
-    batch_size: int = 1
+    batch_size: int = 5
+    direct_maxfun: int = 25
 
     def __post_init__(self) -> None:
         if not 0 <= self.depth_offset_min < self.depth_offset_max:
@@ -57,6 +66,8 @@ class GraspSearchConfig:
                               f"{self.depth_offset_min}, {self.depth_offset_max}")
         if not np.isfinite(self.outside_value):
             raise ConfigError(f"GraspSearchConfig.outside_value: expected a finite number, found {self.outside_value}")
+        if self.direct_maxfun < 1:
+            raise ConfigError(f"GraspSearchConfig.direct_maxfun: expected >= 1, found {self.direct_maxfun}")
         if self.bbox_margin_px < 0 or self.batch_size < 1:
             raise ConfigError(f"GraspSearchConfig: bbox_margin_px >= 0 and batch_size >= 1 expected, found "
                               f"{self.bbox_margin_px}, {self.batch_size}")
@@ -176,6 +187,8 @@ def plan_grasp(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.nda
     kwargs = dict(search_kwargs)
     if method != "cem":
         kwargs.setdefault("batch_size", cfg.batch_size)
+    if method in ("ucb", "ei"):
+        kwargs.setdefault("inner", InnerConfig(direct_maxfun=cfg.direct_maxfun))
     searcher = METHODS[method](bounds, budget, periodic={3: np.pi}, **kwargs)
     res = searcher.maximize(objective, rng)
     G, inside = to_image(res.X)

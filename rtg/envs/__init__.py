@@ -12,4 +12,4 @@ def register_envs() -> None:
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="rtg.envs.reach_to_grasp:ReachToGraspEnv", max_episode_steps=1)
+        gymnasium.register(id=ENV_ID, entry_point="rtg.envs.reach_to_grasp:ReachToGraspEnv")

@@ -25,6 +25,14 @@ perturbations, exactly as :func:`rtg.grasp.quality.evaluate_grasp` (same distrib
 random draws — :func:`label_grasps` equals it grasp by grasp) but with the ray casts of all grasps of an
 image in one batch.
 
+Speed (``rtg bench dataset``; ~470 labelled grasps per CPU-second on this project's CPU): the world's own
+episode camera is shrunk to 8×8 so that ``World.reset`` does not render 640×480; each dataset image renders
+only the window around the object's projected AABB (:func:`render_window`, an off-axis frustum whose pixels
+equal the full render's to ~1e-6 m), ~15× fewer pixels than the full image; grasp poses are computed
+vectorised (:func:`grasp_poses`); colliding grasps skip the metric; the robust metric uses 8 samples,
+2×2 rays per finger pad and one ``rayTestBatch`` for all grasps of an image. About 45 % of the time is then
+the wrench metrics (Qhull), 20 % rendering, 12 % scene resets, 11 % sampling, 9 % collision checks.
+
 Determinism: shard k draws everything from ``np.random.SeedSequence([seed, k])`` and builds its own
 PyBullet world, so the arrays depend only on the config, never on the number of workers or on the order in
 which shards finish. :func:`generate_dataset` writes shards in shard order (a result that arrives early waits
@@ -213,6 +221,7 @@ class ShardResult:
         grasps: (M, 4) float64 image grasps of the rows (when ``keep_images``).
         row_source: (M,) uint8 where each row's grasp came from: 0 uniformly random in the mask, 1 antipodal.
         row_collides: (M,) bool whether the open gripper of each row collides (all labels 0 then).
+        cpu_seconds: CPU time of the job's process while it ran (independent of other jobs on the machine).
     """
 
     index: int
@@ -224,6 +233,7 @@ class ShardResult:
     grasps: np.ndarray | None = None
     row_source: np.ndarray | None = None
     row_collides: np.ndarray | None = None
+    cpu_seconds: float = 0.0
 
 
 # --------------------------------------------------------------------------------------------- objects
@@ -446,7 +456,7 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
     """
     from scipy.spatial.transform import Rotation
 
-    from rtg.grasp.contacts import _body_com, find_contacts_batch
+    from rtg.grasp.contacts import find_contacts_batch
     from rtg.grasp.quality import _truncated_normal, characteristic_length, ferrari_canny, force_closure
 
     R0 = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
@@ -458,7 +468,7 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
     if n == 0:
         return fc0, closure, robust
     scale = 1.0 / characteristic_length(client, body_id)
-    com = _body_com(client, body_id)
+    com = np.asarray(client.getBasePositionAndOrientation(int(body_id))[0], dtype=np.float64)
     S = n_samples
     rots = np.empty((n, S + 1, 3, 3))
     pos = np.empty((n, S + 1, 3))
@@ -531,6 +541,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     all_grasps: list[np.ndarray] = []
     sources: list[np.ndarray] = []
     collisions: list[np.ndarray] = []
+    cpu0 = time.process_time()
     t0 = time.perf_counter()
     # The world's own episode camera is never used here: make it 8×8 so that the render inside reset() is free.
     world = World(SimConfig(num_objects=1, objects=(spec.object_name,), object_split=cfg.split, with_robot=False,
@@ -648,6 +659,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     result = ShardResult(k, arrays, timings, counts)
     result.row_source = np.concatenate(sources) if sources else np.zeros(0, np.uint8)
     result.row_collides = np.concatenate(collisions) if collisions else np.zeros(0, bool)
+    result.cpu_seconds = time.process_time() - cpu0
     if spec.keep_images:
         H, W = cfg.image_height, cfg.image_width
         result.images = np.stack(images) if images else np.zeros((0, H, W), np.float32)

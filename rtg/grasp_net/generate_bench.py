@@ -32,6 +32,8 @@ class DatasetBenchConfig:
         physics_objects: objects of a separate run with the physics label, for the confusion table (0 = none).
         physics_grasps_per_image: grasps per image in that run.
         workers: worker counts compared (the first is the baseline).
+        repeats: timed rounds, interleaved across worker counts; the best (shortest) round of each counts,
+            which filters out other jobs on a shared machine.
     """
 
     generate: GenerateConfig = GenerateConfig(num_objects=8, poses_per_object=2, cameras_per_pose=1,
@@ -39,6 +41,7 @@ class DatasetBenchConfig:
     physics_objects: int = 0
     physics_grasps_per_image: int = 20
     workers: tuple[int, ...] = (1, 2)
+    repeats: int = 3
 
     def __post_init__(self) -> None:
         if not isinstance(self.generate, GenerateConfig):
@@ -51,6 +54,8 @@ class DatasetBenchConfig:
             raise ConfigError("DatasetBenchConfig.physics_grasps_per_image: expected an int >= 1")
         if not self.workers or any(not isinstance(w, int) or w < 1 for w in self.workers) or self.workers[0] != 1:
             raise ConfigError(f"DatasetBenchConfig.workers: expected ints >= 1 starting with 1, found {self.workers!r}")
+        if not isinstance(self.repeats, int) or self.repeats < 1:
+            raise ConfigError(f"DatasetBenchConfig.repeats: expected an int >= 1, found {self.repeats!r}")
 
 
 def _warm(_: int) -> int:
@@ -63,29 +68,40 @@ def _warm(_: int) -> int:
     return os.getpid()
 
 
-def _run(specs, workers: int) -> tuple[float, list[ShardResult]]:
+def _timed_runs(specs, workers: tuple[int, ...], repeats: int) -> dict[int, tuple[list[float], list[ShardResult]]]:
+    """Time the same shards with each worker count, ``repeats`` rounds interleaved (one warm pool per count)."""
     from rtg.parallel import make_executor
 
-    ex = make_executor("process", workers)
+    executors = {w: make_executor("process", w) for w in workers}
+    out: dict[int, tuple[list[float], list[ShardResult]]] = {w: ([], []) for w in workers}
     try:
-        if workers > 1:
-            list(ex.imap_unordered(_warm, list(range(workers))))
-        t0 = time.perf_counter()
-        results: list[ShardResult | None] = [None] * len(specs)
-        for i, r in ex.imap_unordered(generate_shard, specs):
-            results[i] = r
-        return time.perf_counter() - t0, results  # type: ignore[return-value]
+        for w, ex in executors.items():
+            if w > 1:
+                list(ex.imap_unordered(_warm, list(range(w))))
+        for _ in range(repeats):
+            for w, ex in executors.items():
+                t0 = time.perf_counter()
+                results: list[ShardResult | None] = [None] * len(specs)
+                for i, r in ex.imap_unordered(generate_shard, specs):
+                    results[i] = r
+                out[w][0].append(time.perf_counter() - t0)
+                out[w][1][:] = results  # type: ignore[assignment]
+        return out
     finally:
-        ex.close()
+        for ex in executors.values():
+            ex.close()
 
 
 def run_dataset_benchmark(config: DatasetBenchConfig | None = None) -> dict[str, Any]:
     """Run the benchmark.
 
     Returns:
-        JSON-ready dict: ``grasps`` (labelled grasps per run), ``seconds`` / ``grasps_per_second`` /
+        JSON-ready dict: ``grasps`` (labelled grasps per run), ``seconds_all_rounds``, ``seconds`` (best round) /
+        ``grasps_per_second`` /
         ``grasps_per_second_per_core`` per worker count, ``scaling_efficiency`` (rate(W)/(W·rate(1)) for each
-        W > 1), ``identical_across_workers``, ``positive_rate`` (robust ε > 0.002), ``positive_rate_by_source``
+        W > 1), ``grasps_per_cpu_second`` (per worker count, from the jobs' CPU time: the per-core rate without
+        the other jobs of a shared machine; equal counts mean no per-grasp parallel overhead),
+        ``identical_across_workers``, ``positive_rate`` (robust ε > 0.002), ``positive_rate_by_source``
         (random / antipodal), ``collision_rate``, ``time_fraction`` (share of a shard's time per stage, one
         worker), ``seconds_per_grasp_by_stage``, ``loadavg_before``/``_after``, ``cpu_count``, ``config``, and
         with ``physics_objects`` > 0 ``physics`` (confusion table of ``grasp_success`` against the robust
@@ -99,14 +115,18 @@ def run_dataset_benchmark(config: DatasetBenchConfig | None = None) -> dict[str,
     load_before = os.getloadavg()
     generate_shard(specs[0])  # warm this process's caches (asset list, meshes)
     out: dict[str, Any] = {"cpu_count": os.cpu_count(), "loadavg_before": list(load_before)}
-    runs: dict[int, tuple[float, list[ShardResult]]] = {w: _run(specs, w) for w in cfg.workers}
+    timed = _timed_runs(specs, cfg.workers, cfg.repeats)
+    runs = {w: (min(ts), rs) for w, (ts, rs) in timed.items()}
     base_t, base = runs[1]
     n = sum(r.counts["grasps"] for r in base)
     out["grasps"] = n
     out["shards"] = len(specs)
+    out["repeats"] = cfg.repeats
+    out["seconds_all_rounds"] = {str(w): ts for w, (ts, _) in timed.items()}
     out["seconds"] = {str(w): t for w, (t, _) in runs.items()}
     out["grasps_per_second"] = {str(w): n / t for w, (t, _) in runs.items()}
     out["grasps_per_second_per_core"] = {str(w): n / t / w for w, (t, _) in runs.items()}
+    out["grasps_per_cpu_second"] = {str(w): n / sum(r.cpu_seconds for r in rs) for w, (_, rs) in runs.items()}
     out["scaling_efficiency"] = {str(w): (n / t) / (w * n / base_t) for w, (t, _) in runs.items() if w > 1}
     out["identical_across_workers"] = all(
         all(np.array_equal(a.arrays[k], b.arrays[k]) for k in a.arrays)

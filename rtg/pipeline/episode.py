@@ -51,6 +51,7 @@ def _timed(timings: dict[str, float], name: str):
 
 
 def _metric_area(mask: np.ndarray, depth: np.ndarray, fx: float) -> float:
+    """Visible surface area of a mask, m² (each pixel covers (z / fx)² at depth z)."""
     z = depth[mask].astype(np.float64)
     z = z[np.isfinite(z) & (z > 0)]
     return float(np.sum((z / fx) ** 2))
@@ -79,11 +80,12 @@ def ground_truth_target(obs, query: str, rng: np.random.Generator) -> tuple[obje
         areas = [_metric_area(obs.seg == o.id, obs.depth, fx) for o in visible]
         i = int(np.argmax(areas)) if kind == "largest" else int(np.argmin(areas))
         return visible[i], query
+    from rtg.grasp import backproject
+
     dists = []
     for o in visible:
         v, u = np.nonzero(obs.seg == o.id)
-        z = obs.depth[v, u].astype(np.float64)
-        pts = np.c_[(u - obs.K[0, 2]) / fx * z, (v - obs.K[1, 2]) / obs.K[1, 1] * z, z]
+        pts = backproject(np.c_[u, v], obs.depth[v, u].astype(np.float64), obs.K)
         dists.append(float(np.linalg.norm(np.median(pts, axis=0))))
     return visible[int(np.argmin(dists))], query
 
@@ -102,18 +104,12 @@ def _obstacles_from(detections, target, obs):
     from rtg.trajectory.reaching import Obstacles
 
     lo, hi = [], []
-    K, T = obs.K, obs.T_world_cam
     for d in detections:
         if d is target:
             continue
-        v, u = np.nonzero(d.mask)
-        z = obs.depth[v, u].astype(np.float64)
-        ok = np.isfinite(z) & (z > 0)
-        if ok.sum() < 5:
+        pw = _world_points(obs, d.mask)
+        if len(pw) < 5:
             continue
-        u, v, z = u[ok], v[ok], z[ok]
-        pc = np.c_[(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z]
-        pw = pc @ T[:3, :3].T + T[:3, 3]
         a, b = pw.min(axis=0), pw.max(axis=0)
         a[2] = obs.table_height  # the object stands on the table: the box reaches down to it
         lo.append(a)
@@ -216,7 +212,7 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     with _timed(timings, "plan"):
         from rtg.bo_search.grasp_search import plan_grasp
 
-        mask = det.mask if config.use_mask else (np.isfinite(obs.depth) & (obs.depth > 0) & _table_region(obs))
+        mask = det.mask if config.use_mask else _table_region(obs)
         try:
             plan = plan_grasp(obs.depth, mask, partial(model.predict, obs.depth), method=config.search,
                               budget=config.budget, rng=rng, K=obs.K)
@@ -300,15 +296,26 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
         )
 
 
+def _world_points(obs, mask: np.ndarray) -> np.ndarray:
+    """(N, 3) world points of the mask's pixels with a valid depth."""
+    from rtg.grasp import backproject
+
+    v, u = np.nonzero(mask)
+    z = obs.depth[v, u].astype(np.float64)
+    ok = np.isfinite(z) & (z > 0)
+    pc = backproject(np.c_[u[ok], v[ok]], z[ok], obs.K)
+    return pc @ obs.T_world_cam[:3, :3].T + obs.T_world_cam[:3, 3]
+
+
 def _table_region(obs) -> np.ndarray:
-    """Pixels whose back-projection lies above the table top (for ``use_mask=False``: the whole table)."""
-    H, W = obs.depth.shape
-    v, u = np.mgrid[0:H, 0:W]
-    z = obs.depth.astype(np.float64)
-    pc = np.stack([(u - obs.K[0, 2]) / obs.K[0, 0] * z, (v - obs.K[1, 2]) / obs.K[1, 1] * z, z], axis=-1)
-    pw = pc @ obs.T_world_cam[:3, :3].T + obs.T_world_cam[:3, 3]
+    """Pixels whose back-projection lies over the table top (for ``use_mask=False``: the whole table)."""
     from rtg.sim.world import TABLE_CENTER_XY, TABLE_EXTENT
 
-    return (np.abs(pw[..., 0] - TABLE_CENTER_XY[0]) < TABLE_EXTENT[0]) & (
-        np.abs(pw[..., 1] - TABLE_CENTER_XY[1]) < TABLE_EXTENT[1]
+    valid = np.isfinite(obs.depth) & (obs.depth > 0)
+    pw = _world_points(obs, valid)
+    inside = (np.abs(pw[:, 0] - TABLE_CENTER_XY[0]) < TABLE_EXTENT[0]) & (
+        np.abs(pw[:, 1] - TABLE_CENTER_XY[1]) < TABLE_EXTENT[1]
     )
+    out = np.zeros(obs.depth.shape, bool)
+    out[np.nonzero(valid)] = inside
+    return out

@@ -79,10 +79,12 @@ class PlanConfig:
             raise ConfigError(f"PlanConfig.gripper_width: expected in (0, {PANDA_MAX_WIDTH}] m, found "
                               f"{self.gripper_width!r}")
         if not (isinstance(self.train_fx, (int, float)) and np.isfinite(self.train_fx) and self.train_fx > 0):
-            raise ConfigError(f"PlanConfig.train_fx: expected a positive focal length in pixels, found {self.train_fx!r}")
+            raise ConfigError(f"PlanConfig.train_fx: expected a positive focal length in pixels, found "
+                              f"{self.train_fx!r}")
         if not (isinstance(self.train_crop_size, int) and not isinstance(self.train_crop_size, bool)
                 and self.train_crop_size >= 2):
-            raise ConfigError(f"PlanConfig.train_crop_size: expected an int >= 2 pixels, found {self.train_crop_size!r}")
+            raise ConfigError(f"PlanConfig.train_crop_size: expected an int >= 2 pixels, found "
+                              f"{self.train_crop_size!r}")
         if not (isinstance(self.max_pixel_aspect_error, (int, float)) and 0 <= self.max_pixel_aspect_error < 1):
             raise ConfigError(f"PlanConfig.max_pixel_aspect_error: expected in [0, 1), found "
                               f"{self.max_pixel_aspect_error!r}")
@@ -230,7 +232,8 @@ def _resolve_model(model: Any) -> Any:
     """A QualityModel from None (shipped), a path, or a model; loads of the same file are cached."""
     if model is not None and not isinstance(model, (str, os.PathLike)):
         if not (hasattr(model, "predict_crops") and hasattr(model, "image_size")):
-            raise ConfigError(f"model: expected None, a checkpoint path or a QualityModel, found {type(model).__name__}")
+            raise ConfigError(f"model: expected None, a checkpoint path or a QualityModel, found "
+                              f"{type(model).__name__}")
         return model
     if model is None:
         from rtg.grasp_net.quality import SHIPPED_CHECKPOINT

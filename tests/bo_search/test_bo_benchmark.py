@@ -77,3 +77,73 @@ def test_cli_tiny_run(tmp_path) -> None:
     s = out["results"]["2"]["cuboid"]["cem"]["trials_to"]["10"]
     assert s["n_seeds"] == 2
     assert out["results"]["2"]["cuboid"]["optimum"]["y_star"] > 0  # a centred top-down grasp holds a box
+
+
+class _SignedBump(_Bump):
+    """Negative below force closure: value 2·(1 − r²/0.25), floor −5 outside |x| ≤ 0.9."""
+
+    floor = -5.0
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        r2 = np.sum((X - [0.3, -0.2]) ** 2, axis=1)
+        return np.where(np.abs(X[:, 0]) <= 0.9, 2.0 * (1.0 - r2 / 0.25), self.floor)
+
+
+def test_levels_with_a_signed_objective() -> None:
+    # the threshold is (1 − p) · y* with y* > 0; negative values never count as reaching a level
+    cfg = BenchConfig(objects=("glass",), methods=("random",), repeats=4, budget=15, grid_2d=41)
+    out = run_benchmark(cfg, progress=False, problem_factory=_SignedBump)
+    e = out["results"]["2"]["glass"]
+    assert e["optimum"]["y_star"] == pytest.approx(2.0)
+    from rtg.bo_search import RandomSearch
+
+    for lev, frac in (("20", 0.8), ("5", 0.95)):
+        firsts = []
+        for r in range(4):
+            res = RandomSearch(np.array([[-1.0, 1.0]] * 2), 15).maximize(_SignedBump("g", 2),
+                                                                          np.random.default_rng([0, r]))
+            firsts.append(res.trials_to(frac * 2.0) or 16)
+        assert e["random"]["trials_to"][lev]["median"] == float(np.median(firsts))
+    assert 0.0 <= min(e["random"]["curve_median"])  # normalised curves are clipped at 0 (below closure)
+
+
+def test_bench_config_metric() -> None:
+    assert BenchConfig().metric == "signed"
+    with pytest.raises(ConfigError, match="metric"):
+        BenchConfig(metric="l2")
+
+
+def test_signed_problem_agrees_with_eps_where_positive() -> None:
+    pytest.importorskip("pybullet")
+    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+
+    ps, pe = PrimitiveGraspProblem("cylinder", 2, metric="signed"), PrimitiveGraspProblem("cylinder", 2, metric="eps")
+    try:
+        b = ps.bounds
+        g = np.stack(np.meshgrid(np.linspace(*b[0], 13), np.linspace(*b[1], 13), indexing="ij"), -1).reshape(-1, 2)
+        ys, ye = ps(g), pe(g)
+        pos = ye > 0
+        assert pos.sum() >= 3 and (~pos).sum() >= 3
+        np.testing.assert_array_equal(ys[pos], ye[pos])  # ε where in force closure
+        assert np.all(ys[~pos] <= 0.0)
+        assert ps.floor < 0 and np.all(ys >= ps.floor)
+        touching = (ys > ps.floor) & ~pos
+        assert touching.any() and np.all(ys[touching] > ps.floor)  # the floor is strictly below every touch
+        # the signed value separates grasps that ε lumps together at 0
+        assert np.unique(ys[touching]).size > 1
+    finally:
+        ps.close()
+        pe.close()
+
+
+def test_measure_overhead_reports_ratios() -> None:
+    from rtg.bo_search.benchmark import measure_overhead
+
+    o = measure_overhead(n_obs=20, repeats=1)
+    b = o["baseline"]
+    assert b["cholesky_ms"] > 0
+    for m in ("ucb", "ei"):
+        assert o[m]["ratio_cholesky"] == pytest.approx(o[m]["ms_per_iter"] / b["cholesky_ms"])
+        if b["sklearn_fit_ms"] is not None:
+            assert o[m]["ratio_sklearn_fit"] == pytest.approx(o[m]["ms_per_iter"] / b["sklearn_fit_ms"])

@@ -134,3 +134,33 @@ def test_errors() -> None:
         GPUCB(BRANIN.bounds, budget=8).maximize(lambda X: np.full(X.shape[0], np.nan), 0)
     with pytest.raises(SearchError, match="finite"):
         GPUCB(BRANIN.bounds, budget=8).maximize(lambda X: np.full(X.shape[0], np.inf), 0)
+
+
+def test_rank_warp() -> None:
+    from scipy.stats import norm
+
+    from rtg.bo_search import warp_outputs
+    from rtg.errors import ConfigError
+
+    y = np.array([3.0, -7.0, 0.5, 100.0])
+    w = warp_outputs(y, "rank")
+    np.testing.assert_allclose(w, norm.ppf((np.array([3, 1, 2, 4]) - 0.5) / 4), rtol=1e-12)
+    assert np.argmax(w) == np.argmax(y)
+    # ties share their mean rank: a deep floor is one value, however deep
+    t = warp_outputs(np.array([-5.0, -5.0, -5.0, 0.1, 0.2]), "rank")
+    assert t[0] == t[1] == t[2] < t[3] < t[4]
+    np.testing.assert_allclose(t, warp_outputs(np.array([-1e6, -1e6, -1e6, 0.1, 0.2]), "rank"))
+    np.testing.assert_array_equal(warp_outputs(y, "none"), y)
+    with pytest.raises(ConfigError, match="warp"):
+        warp_outputs(y, "log")
+    with pytest.raises(ConfigError, match="warp"):
+        GPUCB(BRANIN.bounds, warp="log")
+
+
+@pytest.mark.parametrize("cls", [GPUCB, ExpectedImprovement])
+def test_rank_warped_search_converges(cls) -> None:
+    # ranks keep only the order: the region of the optimum is found as fast, the last digits more slowly
+    gaps = [_gap(cls, HARTMANN3, 35, s, warp="rank") for s in SEEDS]
+    rnd = [_gap(RandomSearch, HARTMANN3, 35, s) for s in SEEDS]
+    assert max(gaps) < 0.08, gaps
+    assert np.mean(gaps) < 0.25 * np.mean(rnd), (gaps, rnd)

@@ -198,6 +198,28 @@ def test_interrupt_and_resume_gives_the_uninterrupted_file(reference, tmp_path):
             np.testing.assert_array_equal(fa[f"splits/{name}/val_indices"][()], fb[f"splits/{name}/val_indices"][()])
 
 
+def test_crash_in_the_middle_leaves_a_resumable_file(reference, tmp_path):
+    path, _ = reference
+    part = tmp_path / "crash.h5"
+    seen = []
+
+    def boom(result):
+        seen.append(result.index)
+        if len(seen) == 3:
+            raise KeyboardInterrupt  # as Ctrl-C between two shards
+
+    with pytest.raises(KeyboardInterrupt):
+        generate_dataset(TINY, part, workers=2, progress=False, on_shard=boom)
+    with GraspDatasetReader(part) as r:  # the third shard was committed before the callback ran
+        assert sorted(np.unique(r.read("object_labels"))) == [0, 1, 2]
+        assert not r.split_names
+    s = generate_dataset(TINY, part, workers=1, progress=False, resume=True)
+    assert s.complete and s.shards_skipped == 3
+    a, b = _arrays(path), _arrays(part)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
 def test_resume_with_a_different_config_is_refused(reference, tmp_path):
     part = tmp_path / "p.h5"
     generate_dataset(TINY, part, progress=False, max_shards=1)
@@ -249,3 +271,22 @@ def test_cli_generates_a_file(tmp_path):
     assert report["complete"] and report["config"]["grasps_per_image"] == 8
     with GraspDatasetReader(out) as r:
         assert r.num_rows == report["num_rows"] > 0
+
+
+def test_bench_reports_consistent_figures():
+    from rtg.grasp_net.generate_bench import DatasetBenchConfig, run_dataset_benchmark
+
+    cfg = DatasetBenchConfig(generate=dataclasses.replace(TINY, num_objects=2), physics_objects=1,
+                             physics_grasps_per_image=6, workers=(1,), repeats=1)
+    out = run_dataset_benchmark(cfg)
+    n = out["grasps"]
+    assert n == sum(out["rows_by_source"].values()) > 0
+    assert out["grasps_per_second"]["1"] == pytest.approx(n / out["seconds"]["1"])
+    assert sum(out["time_fraction"].values()) == pytest.approx(1.0)
+    phys = out["physics"]
+    table = phys["confusion"]
+    assert sum(table.values()) == phys["grasps"] > 0
+    agree = (table["physics1_metric1"] + table["physics0_metric0"]) / phys["grasps"]
+    assert phys["agreement"] == pytest.approx(agree)
+    with pytest.raises(ConfigError, match="workers"):
+        DatasetBenchConfig(workers=(2,))

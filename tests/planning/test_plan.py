@@ -4,13 +4,14 @@ image size; explicit "no grasp" results; the camera-scaled crop against independ
 from __future__ import annotations
 
 import json
+import shutil
 
 import cv2
 import numpy as np
 import pytest
 
 from rtg.detect.query import Query
-from rtg.errors import ConfigError, InputError
+from rtg.errors import AssetError, ConfigError, InputError
 from rtg.grasp.crop import extract_crops
 from rtg.grasp.geometry import backproject, pose_to_image_grasp
 from rtg.planning import PlanConfig, crop_size_for, make_quality_fn, plan, plan_files
@@ -48,7 +49,7 @@ def test_default_path_grasps_the_largest_object(scene, model_path) -> None:
     assert res.search.method == "ucb" and len(res.search.grasps) == 50
     # gripper depth: 0.5–5 cm below the surface at the centre pixel
     surface = scene.depth[int(round(res.grasp.v)), int(round(res.grasp.u))]
-    assert 0.005 - 1e-9 <= res.grasp.z - surface <= 0.05 + 1e-9
+    assert 0.005 - 1e-6 <= res.grasp.z - surface <= 0.05 + 1e-6  # float32 depth
     assert set(res.timings) == {"validate", "model", "discover", "select", "search", "pose", "total"}
     assert res.timings["total"] == pytest.approx(sum(v for k, v in res.timings.items() if k != "total"))
 
@@ -203,6 +204,18 @@ def test_no_grasp_results_say_why(scene, empty_scene, model) -> None:
     assert nocolor.grasp is None and "no colour" in nocolor.reason
     doc = json.loads(json.dumps(miss.to_dict()))
     assert set(doc) == {"grasp", "pose_camera", "detection", "timings", "reason"} and doc["grasp"] is None
+
+
+def test_shipped_checkpoint_is_the_default(scene, model_path, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("RTG_DATA", str(tmp_path / "nowhere"))
+    with pytest.raises(AssetError, match="gqcnn-cpu.pt"):
+        plan(scene.depth, scene.K, scene.rgb)
+    (tmp_path / "data" / "models").mkdir(parents=True)
+    shutil.copy(model_path, tmp_path / "data" / "models" / "gqcnn-cpu.pt")
+    monkeypatch.setenv("RTG_DATA", str(tmp_path / "data"))
+    a = plan(scene.depth, scene.K, scene.rgb, search="cem", budget=20, rng=0)
+    b = plan(scene.depth, scene.K, scene.rgb, model=model_path, search="cem", budget=20, rng=0)
+    np.testing.assert_array_equal(a.grasp.to_array(), b.grasp.to_array())
 
 
 def test_bad_arguments_raise(scene, model) -> None:
