@@ -182,14 +182,18 @@ class LinearDynamics(Dynamics):
         # Vectorise the input part over the horizon: d_t = B_t u_t + c_t; the recursion is then one product.
         D = np.einsum("tij,...tj->...ti", self._stack(self.B, T), U) + self._stack(self.c, T)
         AT = self._stack(self._AT, T)
-        if U.ndim == 2:  # one trajectory: the lean loop
-            X = np.empty((T + 1, self.nx))
-            X[0] = x0
-            rows = list(X)
+        if U.ndim == 2:  # one trajectory: the lean loop, one product per step on the augmented state [x, 1]
+            nx = self.nx
+            M = np.empty((T, nx + 1, nx))  # x_{t+1} = [x_t, 1] @ [[A_tᵀ], [d_t]]
+            M[:, :nx] = AT
+            M[:, nx] = D
+            Xa = np.empty((T + 1, nx + 1))
+            Xa[:, nx] = 1.0
+            Xa[0, :nx] = x0
+            rows, outs = list(Xa), [r[:nx] for r in Xa]
             for t in range(T):
-                np.matmul(rows[t], AT[t], out=rows[t + 1])
-                rows[t + 1] += D[t]
-            return X
+                rows[t].dot(M[t], out=outs[t + 1])
+            return np.ascontiguousarray(Xa[:, :nx])
         X = np.empty(U.shape[:-2] + (T + 1, self.nx))
         X[..., 0, :] = x0
         for t in range(T):
@@ -210,19 +214,28 @@ class LinearDynamics(Dynamics):
         if u_min is not None:
             return super().rollout_policy(x0, Xbar, Ubar, K, k, alphas, u_min, u_max)
         # Without clipping the closed loop is affine: x_{t+1} = (A + B K) x_t + b0_t + α b1_t, with the
-        # matrices and offsets computed for all t at once; the loop is one product and one sum per step.
+        # matrices and offsets computed for all t at once.
         T = Ubar.shape[0]
         A, B, c = self._stack(self.A, T), self._stack(self.B, T), self._stack(self.c, T)
         AclT = np.swapaxes(A + B @ K, 1, 2)
         b0 = np.einsum("tij,tj->ti", B, Ubar - np.einsum("tij,tj->ti", K, Xbar[:-1])) + c
         b1 = np.einsum("tij,tj->ti", B, k)
-        off = b0[:, None, :] + alphas[None, :, None] * b1[:, None, :]  # (T, N, nx)
-        N = alphas.shape[0]
-        Xt = np.empty((T + 1, N, self.nx))
-        Xt[0] = x0
+        # One product per step on the augmented states [x, 1, α] (N, nx+2):
+        # [x_{t+1}, 1, α] = [x_t, 1, α] @ [[A_clᵀ, 0, 0], [b0_t, 1, 0], [b1_t, 0, 1]].
+        N, nx = alphas.shape[0], self.nx
+        M = np.zeros((T, nx + 2, nx + 2))
+        M[:, :nx, :nx] = AclT
+        M[:, nx, :nx] = b0
+        M[:, nx + 1, :nx] = b1
+        M[:, nx, nx] = 1.0
+        M[:, nx + 1, nx + 1] = 1.0
+        Xa = np.empty((T + 1, N, nx + 2))
+        Xa[0, :, :nx] = x0
+        Xa[0, :, nx] = 1.0
+        Xa[0, :, nx + 1] = alphas
+        rows = list(Xa)
         for t in range(T):
-            np.matmul(Xt[t], AclT[t], out=Xt[t + 1])
-            Xt[t + 1] += off[t]
-        X = np.ascontiguousarray(np.swapaxes(Xt, 0, 1))
+            rows[t].dot(M[t], out=rows[t + 1])
+        X = np.ascontiguousarray(np.swapaxes(Xa[:, :, :nx], 0, 1))
         U = Ubar + alphas[:, None, None] * k + np.einsum("tij,ntj->nti", K, X[:, :-1] - Xbar[:-1])
         return X, U

@@ -225,22 +225,38 @@ class ILQR:
         else:
             self.u_min = self.u_max = None
         T, n1, nz = self.horizon, nx + 1, nx + 1 + nu
-        # Preallocated work arrays of the Riccati sweep.
-        self._L = np.zeros((T, nz, nz))
+        # Preallocated work arrays of the Riccati sweep. P_t = [F_tᵀ | L_t] (nz, n1+nz) and the stacked
+        # right factor R = [[V F_t], [I]] (n1+nz, nz) give Q_t = L_t + F_tᵀ V F_t = P_t R in one product.
+        self._P = np.zeros((T, nz, n1 + nz))
+        self._Ft = self._P[:, :, :n1]
+        self._L = self._P[:, :, n1:]
         self._F = np.zeros((T, n1, nz))
         self._F[:, nx, nx] = 1.0
         self._Q = np.empty((T, nz, nz))
         self._G = np.empty((T, nu, n1))
         self._E = np.zeros((T, nu, nz))  # μ-regularisation direction: [f_uᵀf_x, 0, f_uᵀf_u]
         self._VT = np.zeros((n1, n1))
-        self._Ft = np.zeros((T, nz, n1))
+        self._R = np.zeros((n1 + nz, nz))
+        self._R[n1:] = np.eye(nz)
+        self._RV = self._R[:n1]  # contiguous rows: the product V F is written here
         self._Emu = np.zeros((T, nu, nz))
-        self._Emu_u = [self._Emu[t, :, n1:] for t in range(T - 1, -1, -1)]
-        self._Emu_x = [self._Emu[t, :, :n1] for t in range(T - 1, -1, -1)]
-        F, L, Q, Ft = self._F, self._L, self._Q, self._Ft
-        # Per-step views into the work arrays, built once: the lean loop does no indexing or slicing.
+        self._Gs: list[np.ndarray] = [self._G[0]] * T  # per-step gains of the lean sweep, in time order
+        P, F, Q = self._P, self._F, self._Q
+        # Per-step views into the work arrays, built once: the loop does no indexing or slicing.
         self._steps = [
-            (Ft[t], F[t], L[t], Q[t], Q[t, n1:, n1:], Q[t, n1:, :n1], Q[t, :n1, n1:], Q[t, :n1, :n1], self._G[t])
+            (
+                P[t],
+                F[t],
+                self._L[t],
+                Q[t],
+                Q[t, n1:, n1:],
+                Q[t, n1:, :n1],
+                Q[t, :n1, n1:],
+                Q[t, :n1, :n1],
+                self._G[t],
+                self._Emu[t, :, n1:],
+                self._Emu[t, :, :n1],
+            )
             for t in range(T - 1, -1, -1)
         ]
 
@@ -283,7 +299,7 @@ class ILQR:
         self._VT[ix, ix] = d.l_xx[-1]
         self._VT[ix, nx] = d.l_x[-1]
         self._VT[nx, ix] = d.l_x[-1]
-        np.copyto(self._Ft, np.swapaxes(F, 1, 2))
+        self._Ft[...] = np.swapaxes(F, 1, 2)
 
     def _backward(self, mu: float, U: np.ndarray, k_prev: np.ndarray | None) -> bool:
         """Riccati sweep at the current linearisation; fills self._G (gains) and self._Q. False on failure.
@@ -291,30 +307,34 @@ class ILQR:
         Q_uu (regularised) is factorised by LAPACK ``dposv`` (Cholesky solve), whose status doubles as the
         positive-definiteness test: the sweep stops at the first step where it fails.
         """
-        G, E = self._G, self._E
-        V = self._VT.copy()
-        matmul, posv = np.matmul, _dposv
+        G, E, R, RV, T = self._G, self._E, self._R, self._RV, self.horizon
+        V = self._VT
         if mu == 0.0 and self.u_min is None:
-            for Ftt, Fft, Lt, Qt, Quu, Qux1, Qx1u, Q11, Gt_out in self._steps:
-                matmul(Ftt @ V, Fft, out=Qt)
-                Qt += Lt
+            # The lean sweep (about 3 µs per step for nx = 6, nu = 3): two BLAS products into preallocated
+            # buffers, one LAPACK call, one product and one difference; nothing else touches memory.
+            posv, Gs, i = _dposv, self._Gs, T
+            for Pt, Ft, _, Qt, Quu, Qux1, Qx1u, Q11, _, _, _ in self._steps:
+                V.dot(Ft, out=RV)
+                Pt.dot(R, out=Qt)
                 _, Gt, info = posv(Quu, Qux1)
                 if info != 0:
                     return False
-                Gt_out[...] = Gt
-                V = Q11 - Qx1u @ Gt
+                i -= 1
+                Gs[i] = Gt
+                V = Q11 - Qx1u.dot(Gt)
+            G[...] = Gs
         else:
             np.multiply(E, mu, out=self._Emu)  # μ f_uᵀ[f_x, 0, f_u] for the whole horizon at once
             box = self.u_min is not None
-            for t, (Ftt, Fft, Lt, Qt, Quu, Qux1, Qx1u, Q11, Gt_out), Emu_u, Emu_x in zip(
-                range(self.horizon - 1, -1, -1), self._steps, self._Emu_u, self._Emu_x
+            for t, (Pt, Ft, _, Qt, Quu, Qux1, Qx1u, Q11, Gt_out, Emu_u, Emu_x) in zip(
+                range(T - 1, -1, -1), self._steps
             ):
-                matmul(Ftt @ V, Fft, out=Qt)
-                Qt += Lt
+                V.dot(Ft, out=RV)
+                Pt.dot(R, out=Qt)
                 Quu_r = Quu + Emu_u
                 Qux1_r = Qux1 + Emu_x
                 if not box:
-                    _, Gt, info = posv(Quu_r, Qux1_r)
+                    _, Gt, info = _dposv(Quu_r, Qux1_r)
                     if info != 0:
                         return False
                 else:
@@ -327,8 +347,8 @@ class ILQR:
                 Gt_out[...] = Gt
                 # Tassa's update with the unregularised Q and the gains K = −G:
                 # V = Q11 + GᵀQuuG − GᵀQ_u,x1 − Q_x1,u G
-                QxG = Qx1u @ Gt
-                V = Q11 + Gt.T @ (Quu @ Gt) - QxG - QxG.T
+                QxG = Qx1u.dot(Gt)
+                V = Q11 + Gt.T.dot(Quu.dot(Gt)) - QxG - QxG.T
             if not np.all(np.isfinite(V)):
                 return False
         return bool(np.all(np.isfinite(G)) and np.all(np.isfinite(V)))
