@@ -20,7 +20,7 @@ __all__ = ["VideoRecorder", "draw_detection_and_grasp", "write_video"]
 def draw_detection_and_grasp(
     rgb: np.ndarray, mask: np.ndarray | None, grasp: np.ndarray | None, K: np.ndarray, width_m: float = 0.08
 ) -> np.ndarray:
-    """The RGB image with the mask tinted and the grasp drawn.
+    """The RGB image with the mask outlined (white) and the grasp drawn (red jaw line, yellow centre).
 
     Args:
         rgb: (H, W, 3) uint8.
@@ -36,11 +36,9 @@ def draw_detection_and_grasp(
 
     img = np.ascontiguousarray(rgb.copy())
     if mask is not None and mask.any():
-        tint = img.astype(np.float32)
-        tint[mask] = 0.5 * tint[mask] + 0.5 * np.array([0, 255, 0], np.float32)
-        img = tint.astype(np.uint8)
+        # outline only: a tint would change the object's colour, which is what a colour query asked for
         contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        cv2.drawContours(img, contours, -1, (0, 160, 0), 1)
+        cv2.drawContours(img, contours, -1, (255, 255, 255), 2)
     if grasp is not None:
         u, v, z, th = (float(x) for x in grasp)
         half = 0.5 * width_m * K[0, 0] / z

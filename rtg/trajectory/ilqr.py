@@ -247,7 +247,6 @@ class ILQR:
             (
                 P[t],
                 F[t],
-                self._L[t],
                 Q[t],
                 Q[t, n1:, n1:],
                 Q[t, n1:, :n1],
@@ -313,7 +312,7 @@ class ILQR:
             # The lean sweep (about 3 µs per step for nx = 6, nu = 3): two BLAS products into preallocated
             # buffers, one LAPACK call, one product and one difference; nothing else touches memory.
             posv, Gs, i = _dposv, self._Gs, T
-            for Pt, Ft, _, Qt, Quu, Qux1, Qx1u, Q11, _, _, _ in self._steps:
+            for Pt, Ft, Qt, Quu, Qux1, Qx1u, Q11, _, _, _ in self._steps:
                 V.dot(Ft, out=RV)
                 Pt.dot(R, out=Qt)
                 _, Gt, info = posv(Quu, Qux1)
@@ -326,7 +325,7 @@ class ILQR:
         else:
             np.multiply(E, mu, out=self._Emu)  # μ f_uᵀ[f_x, 0, f_u] for the whole horizon at once
             box = self.u_min is not None
-            for t, (Pt, Ft, _, Qt, Quu, Qux1, Qx1u, Q11, Gt_out, Emu_u, Emu_x) in zip(
+            for t, (Pt, Ft, Qt, Quu, Qux1, Qx1u, Q11, Gt_out, Emu_u, Emu_x) in zip(
                 range(T - 1, -1, -1), self._steps
             ):
                 V.dot(Ft, out=RV)

@@ -152,3 +152,17 @@ def test_bad_episode_config():
         EpisodeConfig(query="color=chartreuse")
     with pytest.raises(ConfigError, match="budget"):
         EpisodeConfig(budget=0)
+
+
+def test_demo_and_episodes_cli_run_end_to_end(tmp_path, capsys):
+    from rtg.cli import main
+
+    assert main(["demo", "--seed", "0", "--objects", "2", "--no-video", "--out", str(tmp_path / "demo")]) == 0
+    out = capsys.readouterr().out
+    assert "object discovery" in out and (tmp_path / "demo" / "report.json").exists()
+    js = tmp_path / "ep.json"
+    assert main(["episodes", "--n", "1", "--budget", "5", "--search", "random", "--quiet",
+                 "--out", str(tmp_path / "eps"), "--json", str(js)]) == 0
+    rep = json.loads(js.read_text())
+    assert set(rep["counts"]) == set(STAGES) and rep["n"] == 1 and len(rep["episodes"]) == 1
+    assert (tmp_path / "eps" / "report.md").exists()
