@@ -13,9 +13,11 @@ JSON_KEYS = """JSON keys:
                                        speed_excess (m/s), planning_time_ms; violation_rate (fraction)
       dmp_ilqr.ms_per_iteration_median / _max   iLQR ms per iteration with the constraint costs
                                        (solve time / backward passes; one = linearise + Riccati + line search)
-  optimisers.lqr.{ilqr,ilqr_mu0,shooting_lbfgsb}.{time_ms,iterations,cost,...}   LQR, horizon 200, 6-D/3-D
+  optimisers.lqr.{ilqr,ilqr_tassa,shooting_lbfgsb}.{time_ms,iterations,cost,...} LQR, horizon 200, 6-D/3-D
+                                       (ilqr: default config, mu_init=0; ilqr_tassa: mu_init=1, Tassa 2012)
   optimisers.lqr.crocoddyl.{SolverDDP,SolverFDDP}.{time_ms,iterations,cost}       null without crocoddyl
-  optimisers.lqr.ratio_ilqr_over_crocoddyl_ddp (and _mu0, _fddp)                    same-run time ratios
+  optimisers.lqr.ratio_ilqr_to_crocoddyl_ddp        headline same-run time ratio (default iLQR / DDP)
+  optimisers.lqr.ratio_ilqr_to_crocoddyl_fddp, ratio_ilqr_tassa_to_crocoddyl_{ddp,fddp}
   optimisers.constrained.*_median      iLQR vs shooting on the obstacle reaches: cost, ms, iterations
   sim_reaches.{n,success_rate,position_error_m_max,rotation_error_deg_max,table_contacts}
                                        closed-loop reaches on the simulated Panda (with --sim-reaches N)
@@ -56,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     summary = {
         "ilqr_ms": lqr["ilqr"]["time_ms"],
         "crocoddyl_ddp_ms": (lqr["crocoddyl"] or {}).get("SolverDDP", {}).get("time_ms"),
-        "ratio_ilqr_over_crocoddyl_ddp": lqr.get("ratio_ilqr_over_crocoddyl_ddp"),
+        "ratio_ilqr_to_crocoddyl_ddp": lqr.get("ratio_ilqr_to_crocoddyl_ddp"),
+        "ratio_ilqr_tassa_to_crocoddyl_ddp": lqr.get("ratio_ilqr_tassa_to_crocoddyl_ddp"),
         "ms_per_iteration_constrained": report["generators"]["obstacle"]["dmp_ilqr"]["ms_per_iteration_median"],
         "sim_success_rate": report.get("sim_reaches", {}).get("success_rate"),
     }

@@ -8,7 +8,8 @@ minimum-jerk straight line — path length, peak / mean jerk, final error, const
 :mod:`rtg.trajectory.shooting`) and, when ``crocoddyl`` is importable, Crocoddyl's ``SolverDDP`` and
 ``SolverFDDP`` on the same LQR problem (horizon 200, 6-D state, 3-D control: the reach's impedance model with
 the tracking cost). Times are medians over ``repeats`` solves in this process; the headline figure is the
-iLQR / Crocoddyl-DDP time ratio. On the constrained reaches: iLQR ms per iteration and final costs of iLQR
+default iLQR / Crocoddyl-DDP time ratio ``optimisers.lqr.ratio_ilqr_to_crocoddyl_ddp``, with Tassa's μ = 1
+schedule (``ilqr_tassa``) alongside. On the constrained reaches: iLQR ms per iteration and final costs of iLQR
 and shooting.
 """
 
@@ -187,7 +188,8 @@ def _optimisers(cfg: TrajectoryBenchConfig, reach_cfg: ReachConfig, obstacle_rea
     z0 = np.r_[x0 + np.array([0.02, -0.03, 0.01]), 0.1, 0.0, -0.1]
     out: dict = {"lqr": {"horizon": T, "nx": 6, "nu": 3}}
     lqr = out["lqr"]
-    for name, icfg in (("ilqr", ILQRConfig()), ("ilqr_mu0", ILQRConfig(mu_init=0.0))):
+    # "ilqr": the default config (μ starts at 0, as Crocoddyl's reg_min start); "ilqr_tassa": Tassa's μ = 1 start.
+    for name, icfg in (("ilqr", ILQRConfig()), ("ilqr_tassa", ILQRConfig(mu_init=1.0))):
         solver = ILQR(dyn, cost, T, icfg)
         t, res = _median_time(lambda solver=solver: solver.solve(z0), cfg.repeats)
         lqr[name] = {
@@ -195,6 +197,7 @@ def _optimisers(cfg: TrajectoryBenchConfig, reach_cfg: ReachConfig, obstacle_rea
             "iterations": res.iterations,
             "backward_passes": res.n_backward,
             "ms_per_backward_pass": 1e3 * t / res.n_backward,
+            "mu_init": icfg.mu_init,
             "cost": res.cost,
             "converged": res.converged,
         }
@@ -213,9 +216,11 @@ def _optimisers(cfg: TrajectoryBenchConfig, reach_cfg: ReachConfig, obstacle_rea
             lqr["crocoddyl"] = None
     if lqr["crocoddyl"]:
         c = lqr["crocoddyl"]
-        lqr["ratio_ilqr_over_crocoddyl_ddp"] = lqr["ilqr"]["time_ms"] / c["SolverDDP"]["time_ms"]
-        lqr["ratio_ilqr_mu0_over_crocoddyl_ddp"] = lqr["ilqr_mu0"]["time_ms"] / c["SolverDDP"]["time_ms"]
-        lqr["ratio_ilqr_over_crocoddyl_fddp"] = lqr["ilqr"]["time_ms"] / c["SolverFDDP"]["time_ms"]
+        # headline: default iLQR time / Crocoddyl SolverDDP time, same problem, same process (issue: ≤ 10, aim 5)
+        lqr["ratio_ilqr_to_crocoddyl_ddp"] = lqr["ilqr"]["time_ms"] / c["SolverDDP"]["time_ms"]
+        lqr["ratio_ilqr_to_crocoddyl_fddp"] = lqr["ilqr"]["time_ms"] / c["SolverFDDP"]["time_ms"]
+        lqr["ratio_ilqr_tassa_to_crocoddyl_ddp"] = lqr["ilqr_tassa"]["time_ms"] / c["SolverDDP"]["time_ms"]
+        lqr["ratio_ilqr_tassa_to_crocoddyl_fddp"] = lqr["ilqr_tassa"]["time_ms"] / c["SolverFDDP"]["time_ms"]
     # constrained reaches: one penalty round, the same problem for both optimisers
     rows = []
     for r in obstacle_reaches:
@@ -315,7 +320,7 @@ def _plots(plot_dir: Path, examples: list[dict], optim: dict) -> list[str]:
     plt.close(fig)
     files.append(str(p))
     lqr = optim["lqr"]
-    names = ["ilqr", "ilqr_mu0", "shooting_lbfgsb"]
+    names = ["ilqr", "ilqr_tassa", "shooting_lbfgsb"]
     times = [lqr[n]["time_ms"] for n in names]
     if lqr.get("crocoddyl"):
         names += ["crocoddyl DDP", "crocoddyl FDDP"]

@@ -190,9 +190,9 @@ class LinearDynamics(Dynamics):
             Xa = np.empty((T + 1, nx + 1))
             Xa[:, nx] = 1.0
             Xa[0, :nx] = x0
-            rows, outs = list(Xa), [r[:nx] for r in Xa]
+            rows, outs, Ms = list(Xa), [r[:nx] for r in Xa], list(M)
             for t in range(T):
-                rows[t].dot(M[t], out=outs[t + 1])
+                rows[t].dot(Ms[t], out=outs[t + 1])
             return np.ascontiguousarray(Xa[:, :nx])
         X = np.empty(U.shape[:-2] + (T + 1, self.nx))
         X[..., 0, :] = x0
@@ -213,29 +213,31 @@ class LinearDynamics(Dynamics):
     ) -> tuple[np.ndarray, np.ndarray]:
         if u_min is not None:
             return super().rollout_policy(x0, Xbar, Ubar, K, k, alphas, u_min, u_max)
-        # Without clipping the closed loop is affine: x_{t+1} = (A + B K) x_t + b0_t + α b1_t, with the
-        # matrices and offsets computed for all t at once.
+        # Without clipping the closed loop is affine: x_{t+1} = (A + B K) x_t + b0_t + α b1_t and
+        # u_t = K_t x_t + (ū_t − K_t x̄_t) + α k_t, with the matrices and offsets computed for all t at once.
+        # The loop is one product per step on the augmented rows z = [x_t, 1, α, u_{t-1}] for all step sizes:
+        # z_{t+1} = z_t @ [[A_clᵀ, 0, 0, K_tᵀ], [b0_t, 1, 0, ū_t − K_t x̄_t], [b1_t, 0, 1, k_t], [0, 0, 0, 0]].
         T = Ubar.shape[0]
+        N, nx, nu = alphas.shape[0], self.nx, self.nu
         A, B, c = self._stack(self.A, T), self._stack(self.B, T), self._stack(self.c, T)
-        AclT = np.swapaxes(A + B @ K, 1, 2)
-        b0 = np.einsum("tij,tj->ti", B, Ubar - np.einsum("tij,tj->ti", K, Xbar[:-1])) + c
-        b1 = np.einsum("tij,tj->ti", B, k)
-        # One product per step on the augmented states [x, 1, α] (N, nx+2):
-        # [x_{t+1}, 1, α] = [x_t, 1, α] @ [[A_clᵀ, 0, 0], [b0_t, 1, 0], [b1_t, 0, 1]].
-        N, nx = alphas.shape[0], self.nx
-        M = np.zeros((T, nx + 2, nx + 2))
-        M[:, :nx, :nx] = AclT
-        M[:, nx, :nx] = b0
-        M[:, nx + 1, :nx] = b1
+        u0 = Ubar - (K @ Xbar[:-1, :, None])[..., 0]
+        M = np.zeros((T, nx + 2 + nu, nx + 2 + nu))
+        M[:, :nx, :nx] = np.swapaxes(A + B @ K, 1, 2)
+        M[:, nx, :nx] = (B @ u0[:, :, None])[..., 0] + c
+        M[:, nx + 1, :nx] = (B @ k[:, :, None])[..., 0]
         M[:, nx, nx] = 1.0
         M[:, nx + 1, nx + 1] = 1.0
-        Xa = np.empty((T + 1, N, nx + 2))
-        Xa[0, :, :nx] = x0
-        Xa[0, :, nx] = 1.0
-        Xa[0, :, nx + 1] = alphas
-        rows = list(Xa)
+        M[:, :nx, nx + 2 :] = np.swapaxes(K, 1, 2)
+        M[:, nx, nx + 2 :] = u0
+        M[:, nx + 1, nx + 2 :] = k
+        Za = np.empty((T + 1, N, nx + 2 + nu))
+        Za[0, :, :nx] = x0
+        Za[0, :, nx] = 1.0
+        Za[0, :, nx + 1] = alphas
+        Za[0, :, nx + 2 :] = 0.0
+        rows, Ms = list(Za), list(M)
         for t in range(T):
-            rows[t].dot(M[t], out=rows[t + 1])
-        X = np.ascontiguousarray(np.swapaxes(Xa[:, :, :nx], 0, 1))
-        U = Ubar + alphas[:, None, None] * k + np.einsum("tij,ntj->nti", K, X[:, :-1] - Xbar[:-1])
+            rows[t].dot(Ms[t], out=rows[t + 1])
+        X = np.ascontiguousarray(np.swapaxes(Za[:, :, :nx], 0, 1))
+        U = np.ascontiguousarray(np.swapaxes(Za[1:, :, nx + 2 :], 0, 1))
         return X, U

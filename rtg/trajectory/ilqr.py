@@ -5,20 +5,25 @@ One iteration:
 1. derivatives of the dynamics (:meth:`Dynamics.jacobians`) and of the cost (:meth:`Cost.derivatives`) along
    the nominal trajectory, **vectorised over the horizon**;
 2. the backward Riccati sweep, the only sequential part. It works on augmented matrices
-   z = [δx, 1, δu] so that one step is: Q_t = L_t + F_tᵀ V_{t+1} F_t (two small products into a preallocated
-   buffer), one LAPACK Cholesky solve (``dposv``, whose status is also the positive-definiteness test) for
-   the gains, and one value update; the per-step views are built once per solver, so the loop does no
-   indexing. With μ = 0 and no control box the value
-   update is the Schur complement V = Q_{x1,x1} − Q_{x1,u} Q_uu⁻¹ Q_{u,x1}; with μ > 0 it is Tassa's
+   z = [δx, 1, δu] so that one step is: Q_t = L_t + F_tᵀ V_{t+1} F_t (one small product of preallocated
+   stacked buffers), one LAPACK Cholesky solve (``dposv``, whose status is also the positive-definiteness
+   test) for the gains, and the value update carried as the product V_t F_{t-1} (V itself is never formed);
+   the per-step views are built once per solver, so the loop does no indexing. With μ = 0 and no control
+   box the value update is the Schur complement V = Q_{x1,x1} − Q_{x1,u} Q_uu⁻¹ Q_{u,x1}; with μ > 0 it is Tassa's
    V = Q_xx + KᵀQ_uu K + KᵀQ_ux + Q_uxᵀK with the unregularised Q and gains from Q_uu + μ f_uᵀf_u,
    Q_ux + μ f_uᵀf_x (regularisation of V_xx, Tassa 2012 eq. 10);
 3. a backtracking line search over α ∈ 10^linspace(0, −3, 11), **all step sizes rolled out at once** (one
    batched rollout), accepting the largest α whose actual / expected reduction exceeds
    ``accept_ratio`` (Tassa: > 0).
 
-Regularisation schedule (Tassa 2012): μ starts at ``mu_init`` (1), grows by Δ ← max(Δ·1.6, 1.6), μ ← max(μΔ,
+Regularisation schedule (Tassa 2012): μ starts at ``mu_init``, grows by Δ ← max(Δ·1.6, 1.6), μ ← max(μΔ,
 μ_min) after a failed backward or forward pass, shrinks by Δ ← min(Δ/1.6, 1/1.6), μ ← μΔ (set to 0 below
 μ_min = 1e-6) after an accepted step; beyond μ_max = 1e10 the solver gives up with ``converged=False``.
+Default start: ``mu_init = 0``, the floor of the schedule — the Crocoddyl choice (``SolverDDP`` starts at its
+``reg_min`` = 1e-9 and raises the regularisation only on failure; crocoddyl 3.2.1: reg_incFactor =
+reg_decFactor = 10, reg_max = 1e9). Tassa's paper starts at μ = 1 (``ILQRConfig(mu_init=1.0)``), which is
+more cautious on the first step of a non-convex problem but costs a few iterations while μ decays; the
+line search and the growth on failure keep the μ = 0 start safe (cost never increases).
 
 Control limits: a per-step box-QP (projected Newton, Tassa, Mansard & Todorov 2014) for the feed-forward k_t;
 the feedback rows of clamped controls are zero; rollouts clip u to the box.
@@ -26,9 +31,13 @@ the feedback rows of clamped controls are zero; rollouts clip u to the box.
 Convergence: the scaled feed-forward norm mean_t max_i |k_t,i| / (|u_t,i| + 1) < ``tol_grad`` while μ < 1e-5
 (Tassa's criterion), or an accepted relative cost reduction below ``tol_cost``.
 
-On a linear-quadratic problem with ``mu_init=0`` the first backward pass is the exact discrete-time LQR,
-the step α = 1 is accepted, and the next backward pass finds k ≈ 0: converged after one iteration. With the
-default μ = 1 the same problem takes a few iterations while μ decays to 0.
+On a linear-quadratic problem with the default ``mu_init=0`` the first backward pass is the exact
+discrete-time LQR, the step α = 1 is accepted, and the next backward pass finds k ≈ 0: converged after one
+iteration (two backward passes, as Crocoddyl's DDP). With Tassa's μ = 1 start the same problem takes a few
+iterations while μ decays to 0.
+
+Cost of the sweep (nx = 6, nu = 3, measured on the shared 2-core dev box, numpy 2.4 / scipy 1.17): ≈ 5.2 µs per
+step before the rewrite of _backward (views + ``Ftᵀ V F`` + ``dposv`` + explicit V), ≈ 2.4 µs per step now.
 """
 
 from __future__ import annotations
@@ -57,7 +66,12 @@ class ILQRConfig:
         max_iterations: accepted-or-rejected iterations at most (≥ 1).
         tol_grad: Tassa's scaled feed-forward norm below which the solution is converged.
         tol_cost: relative cost reduction of an accepted step below which it is converged.
-        mu_init, mu_min, mu_max, mu_factor: regularisation schedule (Tassa 2012: 1, 1e-6, 1e10, 1.6).
+        mu_init: first regularisation μ. Default 0: start at the floor of the schedule and grow only after
+            a failed backward pass or a rejected step, as Crocoddyl's ``SolverDDP`` does (it starts at
+            ``reg_min`` = 1e-9, ×10 on failure, ÷10 on success, up to ``reg_max`` = 1e9; crocoddyl 3.2.1
+            defaults). Tassa 2012 starts at μ = 1: ``ILQRConfig(mu_init=1.0)`` gives that schedule, which
+            spends a few extra iterations on easy (e.g. linear-quadratic) problems while μ decays.
+        mu_min, mu_max, mu_factor: rest of the schedule (Tassa 2012: 1e-6, 1e10, 1.6); μ below mu_min is 0.
         alphas: line-search step sizes, decreasing, in (0, 1].
         accept_ratio: accept a step when actual / expected reduction > this (Tassa: 0).
         u_min, u_max: control box per control dimension, or None for unconstrained controls.
@@ -67,7 +81,7 @@ class ILQRConfig:
     max_iterations: int = 100
     tol_grad: float = 1e-7
     tol_cost: float = 1e-10
-    mu_init: float = 1.0
+    mu_init: float = 0.0
     mu_min: float = 1e-6
     mu_max: float = 1e10
     mu_factor: float = 1.6
@@ -225,37 +239,34 @@ class ILQR:
         else:
             self.u_min = self.u_max = None
         T, n1, nz = self.horizon, nx + 1, nx + 1 + nu
-        # Preallocated work arrays of the Riccati sweep. P_t = [F_tᵀ | L_t] (nz, n1+nz) and the stacked
-        # right factor R = [[V F_t], [I]] (n1+nz, nz) give Q_t = L_t + F_tᵀ V F_t = P_t R in one product.
+        # Preallocated work arrays of the Riccati sweep (see _backward):
+        #   P_t = [F_tᵀ | L_t] (nz, n1+nz) and R = [[V_{t+1} F_t], [I]] (n1+nz, nz): Q_t = P_t R;
+        #   S_t = [[F_{t-1}], [−G_t F_{t-1}]] (nz, nz) and NF_t = −F_{t-1}: V_t F_{t-1} = Q_t[:n1] S_t.
         self._P = np.zeros((T, nz, n1 + nz))
         self._Ft = self._P[:, :, :n1]
         self._L = self._P[:, :, n1:]
         self._F = np.zeros((T, n1, nz))
         self._F[:, nx, nx] = 1.0
+        self._S = np.zeros((T, nz, nz))
+        self._NF = np.zeros((T, n1, nz))
         self._Q = np.empty((T, nz, nz))
         self._G = np.empty((T, nu, n1))
+        self._Gs: list[np.ndarray] = [self._G[0]] * T  # per-step gains of a sweep, in time order
         self._E = np.zeros((T, nu, nz))  # μ-regularisation direction: [f_uᵀf_x, 0, f_uᵀf_u]
+        self._E_stale = True
+        self._fxu: tuple[np.ndarray, np.ndarray] | None = None
+        self._Emu = np.zeros((T, nu, nz))
         self._VT = np.zeros((n1, n1))
         self._R = np.zeros((n1 + nz, nz))
         self._R[n1:] = np.eye(nz)
-        self._RV = self._R[:n1]  # contiguous rows: the product V F is written here
-        self._Emu = np.zeros((T, nu, nz))
-        self._Gs: list[np.ndarray] = [self._G[0]] * T  # per-step gains of the lean sweep, in time order
-        P, F, Q = self._P, self._F, self._Q
-        # Per-step views into the work arrays, built once: the loop does no indexing or slicing.
+        self._RV = self._R[:n1]  # contiguous rows: V F is written here
+        self._Z = np.empty((nz, nz))
+        P, Q, S, NF, Emu = self._P, self._Q, self._S, self._NF, self._Emu
+        # Per-step views into the work arrays, built once, in sweep order (t = T−1 … 0): the loop does no
+        # indexing or slicing. Blocks of Q_t: [x1, u] × [x1, u] with x1 = (δx, 1).
         self._steps = [
-            (
-                P[t],
-                F[t],
-                Q[t],
-                Q[t, n1:, n1:],
-                Q[t, n1:, :n1],
-                Q[t, :n1, n1:],
-                Q[t, :n1, :n1],
-                self._G[t],
-                self._Emu[t, :, n1:],
-                self._Emu[t, :, :n1],
-            )
+            (P[t], Q[t], Q[t, n1:, n1:], Q[t, n1:, :n1], Q[t, :n1], S[t], S[t, n1:], NF[t], Emu[t, :, n1:],
+             Emu[t, :, :n1])
             for t in range(T - 1, -1, -1)
         ]
 
@@ -280,7 +291,7 @@ class ILQR:
         nx, nu = self.dynamics.nx, self.dynamics.nu
         fx, fu = self.dynamics.jacobians(X, U)
         d = self.cost.derivatives(X, U)
-        L, F, E = self._L, self._F, self._E
+        L, F = self._L, self._F
         ix, iu = slice(0, nx), slice(nx + 1, nx + 1 + nu)
         L[:, ix, ix] = d.l_xx[:-1]
         L[:, ix, nx] = d.l_x[:-1]
@@ -292,65 +303,71 @@ class ILQR:
         L[:, ix, iu] = np.swapaxes(d.l_ux, 1, 2)
         F[:, ix, ix] = fx
         F[:, ix, iu] = fu
-        fuT = np.swapaxes(fu, 1, 2)
-        E[:, :, ix] = fuT @ fx
-        E[:, :, iu] = fuT @ fu
+        self._fxu = (fx, fu)  # the regularisation direction E is formed only when μ > 0 is needed
+        self._E_stale = True
         self._VT[ix, ix] = d.l_xx[-1]
         self._VT[ix, nx] = d.l_x[-1]
         self._VT[nx, ix] = d.l_x[-1]
         self._Ft[...] = np.swapaxes(F, 1, 2)
+        self._S[1:, : nx + 1] = F[:-1]
+        np.negative(F[:-1], out=self._NF[1:])
 
     def _backward(self, mu: float, U: np.ndarray, k_prev: np.ndarray | None) -> bool:
         """Riccati sweep at the current linearisation; fills self._G (gains) and self._Q. False on failure.
 
-        Q_uu (regularised) is factorised by LAPACK ``dposv`` (Cholesky solve), whose status doubles as the
-        positive-definiteness test: the sweep stops at the first step where it fails.
+        The value matrix V is never formed: only V_{t+1} F_t enters the next step. With μ = 0 and no box,
+        V_t F_{t-1} = Q_x1,x1 F − Q_x1,u G F = Q_t[:n1] S_t with S_t = [[F_{t-1}], [−G_t F_{t-1}]], so one step
+        is four calls: Q_t = P_t R, the Cholesky solve Q_uu G = Q_u,x1 (LAPACK ``dposv``, whose status is the
+        positive-definiteness test), −G F = G·(−F) and Q_t[:n1] S_t, into preallocated buffers. With μ > 0 (or
+        a box) Tassa's update V = Q11 + GᵀQ_uu G − GᵀQ_u,x1 − Q_x1,u G with the unregularised Q gives
+        V F = Z_x1 − Gᵀ Z_u, Z = Q_t S_t.
         """
-        G, E, R, RV, T = self._G, self._E, self._R, self._RV, self.horizon
-        V = self._VT
+        T, R, RV, Z, Gs = self.horizon, self._R, self._RV, self._Z, self._Gs
+        n1 = self.dynamics.nx + 1
+        Zx, Zu = Z[:n1], Z[n1:]
+        self._VT.dot(self._F[T - 1], out=RV)
+        posv, i = _dposv, T
         if mu == 0.0 and self.u_min is None:
-            # The lean sweep (about 3 µs per step for nx = 6, nu = 3): two BLAS products into preallocated
-            # buffers, one LAPACK call, one product and one difference; nothing else touches memory.
-            posv, Gs, i = _dposv, self._Gs, T
-            for Pt, Ft, Qt, Quu, Qux1, Qx1u, Q11, _, _, _ in self._steps:
-                V.dot(Ft, out=RV)
+            for Pt, Qt, Quu, Qux1, Qrows, St, Sb, NFt, _, _ in self._steps:
                 Pt.dot(R, out=Qt)
                 _, Gt, info = posv(Quu, Qux1)
                 if info != 0:
                     return False
                 i -= 1
                 Gs[i] = Gt
-                V = Q11 - Qx1u.dot(Gt)
-            G[...] = Gs
+                Gt.dot(NFt, out=Sb)
+                Qrows.dot(St, out=RV)
         else:
-            np.multiply(E, mu, out=self._Emu)  # μ f_uᵀ[f_x, 0, f_u] for the whole horizon at once
+            if self._E_stale:
+                fx, fu = self._fxu
+                fuT = np.swapaxes(fu, 1, 2)
+                self._E[:, :, : n1 - 1] = fuT @ fx
+                self._E[:, :, n1:] = fuT @ fu
+                self._E_stale = False
+            np.multiply(self._E, mu, out=self._Emu)  # μ f_uᵀ[f_x, 0, f_u] for the whole horizon at once
             box = self.u_min is not None
-            for t, (Pt, Ft, Qt, Quu, Qux1, Qx1u, Q11, Gt_out, Emu_u, Emu_x) in zip(
-                range(T - 1, -1, -1), self._steps
-            ):
-                V.dot(Ft, out=RV)
+            for Pt, Qt, Quu, Qux1, _, St, Sb, NFt, Emu_u, Emu_x in self._steps:
+                i -= 1
                 Pt.dot(R, out=Qt)
                 Quu_r = Quu + Emu_u
                 Qux1_r = Qux1 + Emu_x
                 if not box:
-                    _, Gt, info = _dposv(Quu_r, Qux1_r)
+                    _, Gt, info = posv(Quu_r, Qux1_r)
                     if info != 0:
                         return False
                 else:
                     if _dpotrf(Quu_r)[1] != 0:
                         return False
                     try:
-                        Gt = self._box_gains(Quu_r, Qux1_r, U[t], None if k_prev is None else k_prev[t])
+                        Gt = self._box_gains(Quu_r, Qux1_r, U[i], None if k_prev is None else k_prev[i])
                     except np.linalg.LinAlgError:
                         return False
-                Gt_out[...] = Gt
-                # Tassa's update with the unregularised Q and the gains K = −G:
-                # V = Q11 + GᵀQuuG − GᵀQ_u,x1 − Q_x1,u G
-                QxG = Qx1u.dot(Gt)
-                V = Q11 + Gt.T.dot(Quu.dot(Gt)) - QxG - QxG.T
-            if not np.all(np.isfinite(V)):
-                return False
-        return bool(np.all(np.isfinite(G)) and np.all(np.isfinite(V)))
+                Gs[i] = Gt
+                Gt.dot(NFt, out=Sb)
+                Qt.dot(St, out=Z)
+                np.subtract(Zx, Gt.T.dot(Zu), out=RV)
+        self._G[...] = Gs
+        return bool(np.all(np.isfinite(self._G)) and np.all(np.isfinite(RV)))
 
     def _box_gains(self, Quu: np.ndarray, Qux1: np.ndarray, u: np.ndarray, k0: np.ndarray | None) -> np.ndarray:
         nx = Qux1.shape[1] - 1
@@ -483,7 +500,9 @@ class ILQR:
                     break
         if fresh:
             K, k = self._gains()
-            Quu_r = self._Q[:, nx + 1 :, nx + 1 :] + mu * self._E[:, :, nx + 1 :]
+            Quu_r = self._Q[:, nx + 1 :, nx + 1 :]
+            if mu > 0:
+                Quu_r = Quu_r + mu * self._E[:, :, nx + 1 :]
             Sigma = np.linalg.inv(Quu_r)
         else:  # no positive-definite model at the nominal: open-loop result, no feedback
             K, k = np.zeros((self.horizon, nu, nx)), np.zeros((self.horizon, nu))

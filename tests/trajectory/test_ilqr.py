@@ -11,6 +11,7 @@ from rtg.trajectory import (
     ILQR,
     Cost,
     CostDerivatives,
+    Dynamics,
     ILQRConfig,
     LinearDynamics,
     QuadraticCost,
@@ -66,7 +67,7 @@ def _lq(rng):
 
 def test_lq_equals_riccati_in_one_iteration(rng):
     dyn, Q, R, Qf, x0 = _lq(rng)
-    res = ILQR(dyn, QuadraticCost(Q, R, Qf), T, ILQRConfig(mu_init=0.0)).solve(x0)
+    res = ILQR(dyn, QuadraticCost(Q, R, Qf), T).solve(x0)  # default config: μ starts at 0 (Crocoddyl-like)
     K_ref = _riccati(dyn.A[0], dyn.B[0], Q, R, Qf, T)
     assert res.converged and res.iterations == 1
     np.testing.assert_allclose(res.K, K_ref, atol=1e-8)
@@ -96,7 +97,7 @@ def test_affine_time_varying_lq_equals_condensed_qp(rng):
         u_ref=rng.normal(size=nu),
     )
     x0 = rng.normal(size=nx)
-    res = ILQR(dyn, cost, T, ILQRConfig(mu_init=0.0)).solve(x0, rng.normal(size=(T, nu)))
+    res = ILQR(dyn, cost, T).solve(x0, rng.normal(size=(T, nu)))
     H, g = _condensed(dyn, cost, x0, T)
     U_ref = np.linalg.solve(H, -g).reshape(T, nu)
     assert res.converged and res.iterations == 1
@@ -104,12 +105,43 @@ def test_affine_time_varying_lq_equals_condensed_qp(rng):
     assert res.cost == pytest.approx(cost.value(dyn.rollout(x0, U_ref), U_ref), rel=1e-12)
 
 
-def test_default_regularisation_still_reaches_lqr(rng):
+def test_tassa_schedule_still_reaches_lqr(rng):
     dyn, Q, R, Qf, x0 = _lq(rng)
-    res = ILQR(dyn, QuadraticCost(Q, R, Qf), T).solve(x0)
-    assert res.converged and res.iterations > 1  # μ = 1 first: several regularised steps
+    res = ILQR(dyn, QuadraticCost(Q, R, Qf), T, ILQRConfig(mu_init=1.0)).solve(x0)
+    assert res.converged and res.iterations > 1  # μ = 1 first (Tassa 2012): several regularised steps
     np.testing.assert_allclose(res.K, _riccati(dyn.A[0], dyn.B[0], Q, R, Qf, T), atol=1e-8)
     assert np.all(np.diff(res.cost_history) <= 0)
+
+
+def test_linear_rollouts_match_the_generic_step_loop(rng):
+    """LinearDynamics' augmented one-product rollouts against Dynamics' step-by-step reference loops."""
+    base = point_mass()
+    dyn = LinearDynamics(
+        base.A[0] + 0.01 * rng.normal(size=(T, 6, 6)), base.B[0] + 0.1 * rng.normal(size=(T, 6, 3)),
+        0.01 * rng.normal(size=(T, 6)),
+    )
+    x0, U = rng.normal(size=6), rng.normal(size=(T, 3))
+    X_ref = Dynamics.rollout(dyn, x0, U)
+    np.testing.assert_allclose(dyn.rollout(x0, U), X_ref, rtol=1e-12, atol=1e-12)
+    K, k = 0.1 * rng.normal(size=(T, 3, 6)), rng.normal(size=(T, 3))
+    alphas = np.array([1.0, 0.3, 0.01])
+    Xs, Us = dyn.rollout_policy(x0, X_ref, U, K, k, alphas)
+    Xg, Ug = Dynamics.rollout_policy(dyn, x0, X_ref, U, K, k, alphas)
+    np.testing.assert_allclose(Xs, Xg, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(Us, Ug, rtol=1e-10, atol=1e-10)
+    assert Xs.shape == (3, T + 1, 6) and Us.shape == (3, T, 3)
+
+
+def test_regularised_sweep_matches_unregularised_at_mu_zero_limit(rng):
+    """The μ > 0 sweep (Tassa's value update) with a tiny μ gives the μ = 0 (Schur complement) gains."""
+    dyn, Q, R, Qf, x0 = _lq(rng)
+    solver = ILQR(dyn, QuadraticCost(Q, R, Qf), T)
+    U = rng.normal(size=(T, 3))
+    solver._linearise(dyn.rollout(x0, U), U)
+    assert solver._backward(0.0, U, None)
+    G0 = solver._G.copy()
+    assert solver._backward(1e-12, U, None)
+    np.testing.assert_allclose(solver._G, G0, rtol=1e-7, atol=1e-9)
 
 
 def _obstacle_problem():
