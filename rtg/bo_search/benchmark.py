@@ -260,6 +260,7 @@ class BenchConfig:
     mu: float = 0.5
     metric: str = "signed"
     warp: str = "rank"
+    failure_aware: bool = False
     method_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -286,6 +287,8 @@ def _make(method: str, problem: GraspQualityProblem, cfg: BenchConfig) -> Search
     if method in ("ucb", "ei"):
         kw["n_init"] = cfg.n_init
         kw["warp"] = cfg.warp
+    if method == "ei" and cfg.failure_aware and getattr(problem, "floor", None) is not None:
+        kw["failure_below"] = float(problem.floor)
     kw.update(cfg.method_kwargs.get(method, {}))
     return BENCH_METHODS[method](problem.bounds, cfg.budget, **kw)
 

@@ -370,25 +370,65 @@ class GPUCB(_GPSearch):
 class ExpectedImprovement(_GPSearch):
     """Expected improvement with exploration margin ξ (standardised output units; Lizotte 2008), as the seed paper.
 
+    With ``failure_below`` set, an evaluation ``y <= failure_below`` is a *failure* (e.g. a grasp whose jaws
+    miss or whose open hand collides, scored at a known floor) and EI is weighted by the probability of
+    success (constrained EI, Gelbart, Snoek & Adams 2014): a second GP is regressed on the labels
+    (+1 success, −1 failure; same kernel family and periods, own hyperparameters) and
+    ``P(success | x) = Φ(μ_c(x) / √(1 + σ_c²(x)))`` (the probit predictive of a latent GP). The objective GP
+    still sees every finite value (failures included), so the signed quality keeps leading the search.
+    The weighting applies once both labels have been observed.
+
     Args:
         xi: ξ ≥ 0, in units of the standard deviation of the observed outputs.
+        failure_below: threshold at or below which an evaluation counts as a failure, or ``None`` (plain EI).
         Other arguments: see :class:`GPUCB`.
     """
 
     name = "ei"
 
-    def __init__(self, bounds: object, budget: int = 50, *, xi: float = 0.01, **kwargs: object) -> None:
+    def __init__(self, bounds: object, budget: int = 50, *, xi: float = 0.01, failure_below: float | None = None,
+                 **kwargs: object) -> None:
         super().__init__(bounds, budget, **kwargs)
         if not xi >= 0:
             raise ConfigError(f"xi: expected >= 0, found {xi!r}")
         self.xi = float(xi)
+        if failure_below is not None and not np.isfinite(failure_below):
+            raise ConfigError(f"failure_below: expected a finite number or None, found {failure_below!r}")
+        self.failure_below = None if failure_below is None else float(failure_below)
+
+    def _reset(self, rng: np.random.Generator) -> None:
+        super()._reset(rng)
+        self._gpc = GaussianProcess(np.array([[0.0, 1.0]] * self.d), periodic=self._unit_periods,
+                                    config=self.gp_config)
+        self._pfeas: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def _propose(self, q: int, U: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        self._pfeas = None
+        if self.failure_below is not None:
+            ok = np.isfinite(y)
+            lab = np.where(y[ok] <= self.failure_below, -1.0, 1.0)
+            if ok.sum() >= 2 and np.unique(lab).size == 2:
+                restarts = self.gp_config.n_restarts if self._round % self.refit_every == 0 else 0
+                gpc = self._gpc.fit(U[ok], lab, rng=rng, n_restarts=restarts)
+
+                def pfeas(Uq: np.ndarray) -> np.ndarray:
+                    mu, sd = gpc.predict(Uq)
+                    return norm.cdf(mu / np.sqrt(1.0 + sd * sd))
+
+                self._pfeas = pfeas
+        return super()._propose(q, U, y, rng)
+
+    def success_probability(self, U: np.ndarray) -> np.ndarray | None:
+        """P(success) (m,) at unit-cube points U (m, d) from the last round's label GP (``None`` if unused)."""
+        return None if self._pfeas is None else self._pfeas(np.atleast_2d(U))
 
     def _acquisition(self, gp: GaussianProcess, y_best_std: float, t: int) -> Callable[[np.ndarray], np.ndarray]:
-        xi = self.xi
+        xi, pf = self.xi, self._pfeas
 
         def a(Uq: np.ndarray) -> np.ndarray:
             mu, sd = gp.predict_standardised(Uq)
-            return expected_improvement(mu, sd, y_best_std, xi)
+            ei = expected_improvement(mu, sd, y_best_std, xi)
+            return ei if pf is None else ei * pf(Uq)
 
         return a
 

@@ -192,12 +192,13 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     with _timed(timings, "discover"):
         discovery = discovery or GrabCutDiscovery()
         detections = discovery.discover(obs.rgb, obs.depth, obs.K, rng=rng)
+        if target is None:
+            what = "the table is empty" if not obs.objects else f"no object in the scene matches {query!r}"
+            raise StageFailed("discovered", f"{what} ({len(detections)} detection(s))")
         try:
             det = select(detections, _to_query(query), K=obs.K)
         except DetectionFailed as exc:
             raise StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
-    if target is None:
-        raise StageFailed("discovered", f"no object in the scene matches {query!r}")
     res.iou = float(mask_iou(det.mask, obs.seg == target.id))
     res.discovered = res.iou >= 0.5
     if not res.discovered:

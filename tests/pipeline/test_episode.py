@@ -61,7 +61,7 @@ def test_empty_table_fails_discovery_cleanly(model):
     r = run_episode(EpisodeConfig(seed=0, num_objects=0), model=model)
     _consistent(r)
     assert r.failed_stage == "discovered" and not r.attempted["reached"]
-    assert "no" in r.reason
+    assert "empty" in r.reason
 
 
 def test_query_that_matches_nothing(model):
