@@ -15,6 +15,10 @@ JSON (``--json PATH``):
   Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
   metrics, since the signed value is ε wherever it is positive), so only force-closure grasps count;
 * ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
+
+Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
+GP on misses/collisions at the problem's floor) and ``--ei-xi 0.5``; ``--no-failure-aware --ei-xi 0.01``
+gives the earlier plain-EI benchmark. The star prism's paper figure (105 trials) needs ``--budget 120``.
 """
 
 from __future__ import annotations
@@ -47,6 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="objective: signed Ferrari-Canny (default) or plain epsilon")
     parser.add_argument("--warp", choices=("rank", "none"), default="rank",
                         help="output warping of the GP methods (default rank: Gaussian copula)")
+    parser.add_argument("--failure-aware", action=argparse.BooleanOptionalAction, default=True,
+                        help="EI weighted by P(success) from a label GP on misses/collisions (default on)")
+    parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -56,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
-                      warp=args.warp)
+                      warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi)
     t0 = time.perf_counter()
     out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out)
     if not args.no_overhead:

@@ -245,6 +245,13 @@ class BenchConfig:
         metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
         warp: output warping of the GP methods (``"rank"``: Gaussian copula, the tuned default for every
             object; ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
+        failure_aware: EI weighted by the probability of success (constrained EI, a label GP on
+            ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.search.ExpectedImprovement`.
+            Tuned default ``True`` (method-level, every object).
+        ei_xi: EI's exploration margin ξ in the benchmark (standardised, warped units). Tuned default 0.5
+            (the class default 0.01 is kept for the pipeline). Tuning (8–12 seeds, glass/mug/sphere/cylinder,
+            then the full table): ξ ∈ {0, 0.01, 0.1, 0.3, 0.5, 1}, n_init ∈ {1, 3, 6, 8, 10, 12, 16}, length-scale
+            bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won.
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
     """
 
@@ -260,7 +267,8 @@ class BenchConfig:
     mu: float = 0.5
     metric: str = "signed"
     warp: str = "rank"
-    failure_aware: bool = False
+    failure_aware: bool = True
+    ei_xi: float = 0.5
     method_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -277,6 +285,8 @@ class BenchConfig:
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
+        if not (np.isfinite(self.ei_xi) and self.ei_xi >= 0):
+            raise ConfigError(f"BenchConfig.ei_xi: expected a finite number >= 0, found {self.ei_xi!r}")
         if self.repeats < 1 or self.budget < max(2, self.n_init) or self.grid_2d < 2:
             raise ConfigError(f"BenchConfig: repeats >= 1, budget >= max(2, n_init), grid_2d >= 2 expected, found "
                               f"{self.repeats}, {self.budget}, {self.grid_2d}")
@@ -287,6 +297,8 @@ def _make(method: str, problem: GraspQualityProblem, cfg: BenchConfig) -> Search
     if method in ("ucb", "ei"):
         kw["n_init"] = cfg.n_init
         kw["warp"] = cfg.warp
+    if method == "ei":
+        kw["xi"] = cfg.ei_xi
     if method == "ei" and cfg.failure_aware and getattr(problem, "floor", None) is not None:
         kw["failure_below"] = float(problem.floor)
     kw.update(cfg.method_kwargs.get(method, {}))

@@ -118,14 +118,16 @@ def _check_inputs(depth: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def grasp_bounds(depth: np.ndarray, mask: np.ndarray, config: GraspSearchConfig | None = None) -> np.ndarray:
-    """Search bounds (4, 2) of ``(u, v, δ, θ)`` for a mask: pixel bbox (± 0.5 px, + margin), offsets, [−π/2, π/2]."""
+    """Search bounds (4, 2) of ``(u, v, δ, θ)`` for a mask: pixel bbox (± 0.5 px, + margin, inside the image),
+    offsets, [−π/2, π/2]."""
     cfg = config or GraspSearchConfig()
     depth, mask = _check_inputs(depth, mask)
     H, W = depth.shape
     rows, cols = np.nonzero(mask)
     m = cfg.bbox_margin_px
-    u0, u1 = max(cols.min() - 0.5 - m, -0.5), min(cols.max() + 0.5 + m, W - 0.5)
-    v0, v1 = max(rows.min() - 0.5 - m, -0.5), min(rows.max() + 0.5 + m, H - 0.5)
+    # clipped to the pixel-centre range [0, W - 1] x [0, H - 1]: a grasp centre must lie inside the image
+    u0, u1 = max(cols.min() - 0.5 - m, 0.0), min(cols.max() + 0.5 + m, W - 1.0)
+    v0, v1 = max(rows.min() - 0.5 - m, 0.0), min(rows.max() + 0.5 + m, H - 1.0)
     return np.array([[u0, u1], [v0, v1], [cfg.depth_offset_min, cfg.depth_offset_max], [-np.pi / 2, np.pi / 2]])
 
 

@@ -11,6 +11,8 @@ Every method shares :class:`Search`: validated bounds (d, 2), an evaluation ``bu
   refitted (warm-started L-BFGS-B, multi-start every ``refit_every`` rounds) before each round, the
   acquisition is maximised by DIRECT + L-BFGS-B (:mod:`rtg.bo_search.optimize`), and a batch of q > 1 is
   filled by the *kriging believer* heuristic (the GP is conditioned on its own mean at each chosen point).
+* :class:`ExpectedImprovement` with ``failure_below`` is constrained EI: EI × P(success) from a second GP on
+  the success/failure labels (misses and collisions of a grasp score a known floor).
 """
 
 from __future__ import annotations

@@ -147,3 +147,17 @@ def test_measure_overhead_reports_ratios() -> None:
         assert o[m]["ratio_cholesky"] == pytest.approx(o[m]["ms_per_iter"] / b["cholesky_ms"])
         if b["sklearn_fit_ms"] is not None:
             assert o[m]["ratio_sklearn_fit"] == pytest.approx(o[m]["ms_per_iter"] / b["sklearn_fit_ms"])
+
+
+def test_bench_passes_tuned_ei_settings() -> None:
+    from rtg.bo_search.benchmark import _make
+
+    cfg = BenchConfig()
+    assert cfg.failure_aware and cfg.ei_xi == 0.5
+    prob = _SignedBump("glass", 2)
+    ei = _make("ei", prob, cfg)
+    assert ei.failure_below == prob.floor and ei.xi == 0.5 and ei.warp == "rank"
+    assert _make("ei", prob, BenchConfig(failure_aware=False, ei_xi=0.01)).failure_below is None
+    assert _make("ei", _Bump("glass", 2), cfg).failure_below is None  # a problem without a floor
+    with pytest.raises(ConfigError, match="ei_xi"):
+        BenchConfig(ei_xi=-0.1)

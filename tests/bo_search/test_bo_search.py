@@ -164,3 +164,61 @@ def test_rank_warped_search_converges(cls) -> None:
     rnd = [_gap(RandomSearch, HARTMANN3, 35, s) for s in SEEDS]
     assert max(gaps) < 0.08, gaps
     assert np.mean(gaps) < 0.25 * np.mean(rnd), (gaps, rnd)
+
+
+def _walled(X: np.ndarray) -> np.ndarray:
+    """Branin (negated) with a failure region: x₁ > 7.5 scores the floor −500 (a 'miss')."""
+    X = np.atleast_2d(X)
+    return np.where(X[:, 0] > 7.5, -500.0, BRANIN.f(X))
+
+
+def test_failure_aware_ei_is_ei_times_success_probability() -> None:
+    from scipy.stats import norm
+
+    from rtg.bo_search.acquisition import expected_improvement
+
+    rng = np.random.default_rng(3)
+    s = ExpectedImprovement(BRANIN.bounds, 30, failure_below=-400.0, warp="rank")
+    s._reset(rng)
+    U = initial_design(16, 2, rng)
+    y = _walled(s.from_unit(U))
+    assert 0 < np.sum(y <= -400.0) < 16  # both labels present
+    s._propose(1, U, y, np.random.default_rng(4))
+    V = np.random.default_rng(5).uniform(size=(50, 2))
+    p = s.success_probability(V)
+    # the probit predictive of the label GP (fitted on ±1 labels of the same points)
+    lab = np.where(y <= -400.0, -1.0, 1.0)
+    np.testing.assert_array_equal(s._gpc.y_, lab)
+    mu, sd = s._gpc.predict(V)
+    np.testing.assert_allclose(p, norm.cdf(mu / np.sqrt(1 + sd**2)), rtol=0, atol=1e-12)
+    # the success probability separates the two sides of the wall
+    ok, bad = s.success_probability(U[lab > 0]), s.success_probability(U[lab < 0])
+    assert ok.min() > 0.5 > bad.max(), (ok.min(), bad.max())
+    # the acquisition is plain EI times P(success)
+    from rtg.bo_search.search import warp_outputs
+
+    gp = s._gp.fit(U, warp_outputs(y, "rank"), optimize=False)
+    yt = (warp_outputs(y, "rank") - gp.y_mean_) / gp.y_std_
+    a = s._acquisition(gp, float(yt.max()), 17)(V)
+    m, sg = gp.predict_standardised(V)
+    np.testing.assert_allclose(a, expected_improvement(m, sg, float(yt.max()), s.xi) * p, rtol=1e-12, atol=1e-15)
+
+
+def test_failure_aware_ei_wastes_fewer_evaluations() -> None:
+    plain, aware = [], []
+    for seed in range(4):
+        for fb, out in ((None, plain), (-400.0, aware)):
+            res = ExpectedImprovement(BRANIN.bounds, 30, n_init=3, failure_below=fb, warp="rank").maximize(
+                _walled, np.random.default_rng(seed))
+            out.append(int(np.sum(res.y <= -400.0)))
+    assert sum(aware) < sum(plain), (aware, plain)
+
+
+def test_failure_below_validated_and_off_by_default() -> None:
+    from rtg.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="failure_below"):
+        ExpectedImprovement(BRANIN.bounds, 10, failure_below=float("nan"))
+    s = ExpectedImprovement(BRANIN.bounds, 10)
+    s.maximize(BRANIN.f, np.random.default_rng(0))
+    assert s.failure_below is None and s.success_probability(np.zeros((1, 2))) is None
