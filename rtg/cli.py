@@ -50,6 +50,7 @@ COMMANDS: tuple[Command, ...] = (
     Command(("bench", "trajectory"), "compare trajectory generators and optimisers", "bench_trajectory", "reaching motion"),
     Command(("bench", "net"), "GQ-CNN speed against the machine's conv FLOP/s limit", "bench_net", "grasp-quality network"),
     Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset", "dataset"),
+    Command(("bench", "plan"), "seconds from files to grasp (rtg plan) on 640x480 scenes", "bench_plan", "plan"),
     Command(("bench", "soak"), "many episodes in one process: memory and PyBullet clients", "bench_soak", "episodes"),
 )
 
