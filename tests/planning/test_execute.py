@@ -34,18 +34,10 @@ def world():
 
 @pytest.fixture
 def grasp_model():
-    """The shipped checkpoint when present; until it is, a geometric test double (``_doubles.py``): the tiny
-    checkpoint the other tests train on synthetic ridges scores crops, not grasps, so its choice would not
-    tell whether the pose conversion and execution are right."""
-    from rtg.grasp_net.quality import SHIPPED_CHECKPOINT, QualityModel
-    from rtg.paths import data_path
+    """The shipped checkpoint: the execution test is about the real network's grasp."""
+    from rtg.grasp_net.quality import QualityModel
 
-    shipped = data_path(*SHIPPED_CHECKPOINT, must_exist=False)
-    if shipped.is_file():
-        return QualityModel.load(shipped)
-    from tests.planning._doubles import GeometricQuality
-
-    return GeometricQuality()
+    return QualityModel.load()
 
 
 def test_planned_pose_lifts_the_target(world, grasp_model) -> None:
