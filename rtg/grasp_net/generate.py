@@ -440,8 +440,8 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
                  n_edges: int = 4, open_width: float = PANDA_MAX_WIDTH) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal ε, force closure and robust ε of many grasps with one batch of ray casts.
 
-    Equal, grasp by grasp, to calling :func:`rtg.grasp.quality.evaluate_grasp` on each pose in turn with the
-    same generator (the random draws are made in the same order); only the ray casts are batched.
+    The dataset's view of :func:`rtg.grasp.quality.evaluate_grasps` (equal, grasp by grasp, to
+    :func:`~rtg.grasp.quality.evaluate_grasp` on each pose in turn with the same generator), as arrays.
 
     Args:
         client: PyBullet client.
@@ -454,42 +454,17 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
     Returns:
         ``(ferrari_canny (N,) float64, force_closure (N,) bool, robust_ferrari_canny (N,) float64)``.
     """
-    from scipy.spatial.transform import Rotation
+    from rtg.grasp.quality import evaluate_grasps
 
-    from rtg.grasp.contacts import find_contacts_batch
-    from rtg.grasp.quality import _truncated_normal, characteristic_length, ferrari_canny, force_closure
-
-    R0 = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
-    P0 = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
-    n = len(R0)
-    fc0 = np.zeros(n, dtype=np.float64)
-    closure = np.zeros(n, dtype=bool)
-    robust = np.zeros(n, dtype=np.float64)
-    if n == 0:
-        return fc0, closure, robust
-    scale = 1.0 / characteristic_length(client, body_id)
-    com = np.asarray(client.getBasePositionAndOrientation(int(body_id))[0], dtype=np.float64)
-    S = n_samples
-    rots = np.empty((n, S + 1, 3, 3))
-    pos = np.empty((n, S + 1, 3))
-    mus = np.empty((n, S))
-    for i in range(n):  # same draw order as evaluate_grasp
-        dR = Rotation.from_rotvec(rng.normal(0.0, rot_std, (S, 3))).as_matrix()
-        dt = rng.normal(0.0, trans_std, (S, 3))
-        mus[i] = _truncated_normal(rng, mu_mean, mu_std, S) if mu_std > 0 else np.full(S, mu_mean)
-        rots[i, 0], pos[i, 0] = R0[i], P0[i]
-        rots[i, 1:] = dR @ R0[i][None]
-        pos[i, 1:] = com + (P0[i] - com) @ dR.transpose(0, 2, 1) + dt
-    contacts = find_contacts_batch(
-        client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), open_width=open_width, pad_rays=pad_rays
+    qs = evaluate_grasps(
+        client, body_id, np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3),
+        np.asarray(positions, dtype=np.float64).reshape(-1, 3), rng, n_samples=n_samples, mu_mean=mu_mean,
+        mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, open_width=open_width, n_edges=n_edges,
+        pad_rays=pad_rays,
     )
-    kw = {"torque_scale": scale, "n_edges": n_edges}
-    for i in range(n):
-        row = contacts[i * (S + 1) : (i + 1) * (S + 1)]
-        fc0[i] = ferrari_canny(row[0], mu_mean, **kw)
-        closure[i] = force_closure(row[0], mu_mean)
-        robust[i] = float(np.mean([ferrari_canny(c, float(m), **kw) if c is not None else 0.0
-                                   for c, m in zip(row[1:], mus[i])]))
+    fc0 = np.array([q.ferrari_canny for q in qs], dtype=np.float64)
+    closure = np.array([q.force_closure for q in qs], dtype=bool)
+    robust = np.array([q.robust_ferrari_canny for q in qs], dtype=np.float64)
     return fc0, closure, robust
 
 
