@@ -83,7 +83,7 @@ class ReachToGraspEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        from rtg.pipeline.episode import _obstacles_from, ground_truth_target  # same rules as the pipeline
+        from rtg.pipeline.episode import ground_truth_target, obstacles_from_detections  # the pipeline's rules
 
         scene_seed = int(self.np_random.integers(0, 2**31 - 1))
         obs = self._world.reset(seed=scene_seed)
@@ -98,11 +98,11 @@ class ReachToGraspEnv(gym.Env):
             else:
                 from rtg.detect import GrabCutDiscovery, mask_iou, select
                 from rtg.errors import DetectionFailed
-                from rtg.pipeline.episode import _to_query
+                from rtg.pipeline.episode import query_from_string
 
                 detections = GrabCutDiscovery().discover(obs.rgb, obs.depth, obs.K, rng=rng)
                 try:
-                    det = select(detections, _to_query(query), K=obs.K)
+                    det = select(detections, query_from_string(query), K=obs.K)
                     mask = det.mask
                     iou = float(mask_iou(det.mask, obs.seg == target.id))
                     discovered = iou >= 0.5
@@ -111,7 +111,7 @@ class ReachToGraspEnv(gym.Env):
         self._obs = obs
         self._state = {
             "target": target, "query": query, "discovered": discovered, "iou": iou, "scene_seed": scene_seed,
-            "obstacles": _obstacles_from(detections, det, obs),
+            "obstacles": obstacles_from_detections(detections, det, obs),
         }
         info = {"query": query, "discovered": discovered, "iou": iou, "scene_seed": scene_seed,
                 "target": None if target is None else {"name": target.name, "color": target.color}}

@@ -20,7 +20,10 @@ import numpy as np
 from rtg.errors import RtgError
 from rtg.pipeline.config import EpisodeConfig, EpisodeResult
 
-__all__ = ["run_episode", "ground_truth_target", "reach_and_grasp", "StageFailed"]
+__all__ = [
+    "run_episode", "ground_truth_target", "reach_and_grasp", "StageFailed", "obstacles_from_detections",
+    "query_from_string",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -90,7 +93,8 @@ def ground_truth_target(obs, query: str, rng: np.random.Generator) -> tuple[obje
     return visible[int(np.argmin(dists))], query
 
 
-def _to_query(q: str):
+def query_from_string(q: str):
+    """``"color=<name>"`` / ``"largest"`` / ``"smallest"`` / ``"nearest"`` → :class:`rtg.detect.Query`."""
     from rtg.detect import Query
 
     kind = q.split("=", 1)[0]
@@ -99,7 +103,7 @@ def _to_query(q: str):
     return Query(**{kind: True})
 
 
-def _obstacles_from(detections, target, obs):
+def obstacles_from_detections(detections, target, obs):
     """Axis-aligned world boxes around every detection but the target (from their back-projected pixels)."""
     from rtg.trajectory.reaching import Obstacles
 
@@ -196,7 +200,7 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
             what = "the table is empty" if not obs.objects else f"no object in the scene matches {query!r}"
             raise StageFailed("discovered", f"{what} ({len(detections)} detection(s))")
         try:
-            det = select(detections, _to_query(query), K=obs.K)
+            det = select(detections, query_from_string(query), K=obs.K)
         except DetectionFailed as exc:
             raise StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
     res.iou = float(mask_iou(det.mask, obs.seg == target.id))
@@ -226,7 +230,7 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
         recorder.add_title(draw_detection_and_grasp(obs.rgb, det.mask, plan.grasp, obs.K))
     res.quality = float(plan.quality)
     res.quality_evaluations = int(np.sum(plan.inside))
-    reach_and_grasp(config, world, obs, plan.grasp, _obstacles_from(detections, det, obs),
+    reach_and_grasp(config, world, obs, plan.grasp, obstacles_from_detections(detections, det, obs),
                     world.object_ids[target.id], res)
 
 
