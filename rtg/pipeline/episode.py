@@ -246,20 +246,18 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
         obstacles: ``rtg.trajectory.reaching.Obstacles`` to avoid on the way to the pre-grasp pose.
         target_body: PyBullet body id of the object to lift.
     """
-    from scipy.spatial.transform import Rotation
-
     from rtg.grasp import image_grasp_to_pose
-    from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, pregrasp_position
+    from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, reachable_approach
     from rtg.trajectory.execute import execute_reach
 
     timings = res.timings
     pose = image_grasp_to_pose(np.asarray(grasp, float), obs.K, obs.T_world_cam)
     _, q_home = world.robot.tcp_pose()
     quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
-    R = Rotation.from_quat(quat).as_matrix()
     position = np.asarray(pose.position, float)
-    pre = pregrasp_position(position, R, config.pregrasp_offset)
-    res.pose = {"position": position.tolist(), "quaternion": quat.tolist(), "pregrasp": pre.tolist()}
+    quat, pre, tilt = reachable_approach(world.robot, position, quat, config.pregrasp_offset)
+    res.pose = {"position": position.tolist(), "quaternion": quat.tolist(), "pregrasp": pre.tolist(),
+                "approach_tilt": tilt}
 
     # ---- reaching
     res.attempted["reached"] = True

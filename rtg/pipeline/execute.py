@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GraspExecution", "execute_grasp", "choose_jaw_orientation", "pregrasp_position"]
+__all__ = ["GraspExecution", "execute_grasp", "choose_jaw_orientation", "pregrasp_position", "reachable_approach"]
 
 SIM_HZ = 240.0
 
@@ -45,6 +45,51 @@ def choose_jaw_orientation(quaternion: np.ndarray, reference: np.ndarray) -> np.
         return float(2 * np.arccos(min(1.0, abs(float(np.dot(a, reference))))))
 
     return q if angle(q) <= angle(flipped) else flipped
+
+
+def reachable_approach(
+    robot, position: np.ndarray, quaternion: np.ndarray, offset: float, *, tol: float = 0.002, steps: int = 6
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Tilt the approach from the camera's optical axis towards straight down until the arm reaches it.
+
+    The Dex-Net convention approaches along the optical axis; with the camera tilted, grasps at the far edge
+    of the workspace then put the Panda's wrist out of reach. This keeps the grasp point and the jaw axis'
+    horizontal direction and rotates the approach axis towards world −z in ``steps`` equal steps, returning
+    the first orientation whose grasp and pre-grasp poses both have an IK solution within ``tol`` metres.
+
+    Args:
+        robot: the ``PandaRobot`` (its IK; the robot's state is not changed).
+        position: (3,) grasp TCP position, world metres.
+        quaternion: (4,) grasp orientation (x, y, z, w) along the optical axis.
+        offset: pre-grasp stand-off along the approach axis, metres.
+
+    Returns:
+        ``(quaternion (4,), pregrasp (3,), tilt)`` with ``tilt`` in [0, 1] the fraction of the way to vertical
+        (0: unchanged). When nothing is reachable, the unchanged orientation (the reach then reports it).
+    """
+    from scipy.spatial.transform import Rotation
+
+    R0 = Rotation.from_quat(np.asarray(quaternion, float))
+    z0 = R0.as_matrix()[:, 2]
+    down = np.array([0.0, 0.0, -1.0])
+    axis = np.cross(z0, down)
+    angle = float(np.arctan2(np.linalg.norm(axis), float(np.dot(z0, down))))
+    axis = axis / np.linalg.norm(axis) if np.linalg.norm(axis) > 1e-9 else np.zeros(3)
+    for k in range(steps + 1):
+        t = k / steps
+        R = Rotation.from_rotvec(axis * angle * t) * R0
+        q = R.as_quat()
+        pre = pregrasp_position(position, R.as_matrix(), offset)
+        ok = True
+        for p in (pre, position):
+            sol = robot.ik(p, q)
+            reached, _ = robot.forward(sol)
+            if np.linalg.norm(reached - p) > tol:
+                ok = False
+                break
+        if ok:
+            return q, pre, t
+    return np.asarray(quaternion, float), pregrasp_position(position, R0.as_matrix(), offset), 0.0
 
 
 def _line(a: np.ndarray, b: np.ndarray, speed: float) -> np.ndarray:
