@@ -2,7 +2,8 @@
 
 JSON keys: ``checkpoints`` (per checkpoint: ``episodes``, ``rss_mb``, ``peak_rss_mb``, ``open_fds``,
 ``connected_pybullet_clients``, ``seconds``), ``rss_growth_mb`` (last − first checkpoint), ``crashes``
-(episodes that raised out of a stage's own handling), ``grasped``, ``seconds_per_episode``, ``config``.
+(episodes whose ``run_episode`` raised instead of reporting a failed stage), ``grasped``,
+``seconds_per_episode``, ``config``.
 """
 
 from __future__ import annotations

@@ -52,6 +52,7 @@ def _connected_clients(max_id: int) -> int:
 
 def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
     """Run ``cfg.n`` episodes in this process; returns the report (``checkpoints`` list, ``crashes``, ...)."""
+    import pybullet as pb
     from tqdm import tqdm
 
     from rtg.grasp_net import QualityModel
@@ -64,12 +65,10 @@ def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
     for i in tqdm(range(cfg.n), desc="soak", disable=not progress):
         ec = EpisodeConfig(seed=cfg.seed + i, num_objects=cfg.num_objects, budget=cfg.budget, search=cfg.search,
                            object_split=cfg.object_split)
-        r = run_episode(ec, model=model)
-        grasped += int(r.grasped)
-        if r.reason and r.reason.split(":", 1)[0].endswith("Error") and r.failed_stage == "setup":
+        try:
+            grasped += int(run_episode(ec, model=model).grasped)
+        except Exception:  # noqa: BLE001 - run_episode must never raise; count it and go on
             crashes += 1
-        import pybullet as pb
-
         probe = pb.connect(pb.DIRECT)  # the next free client id tells how many were ever made
         max_client = max(max_client, probe)
         pb.disconnect(physicsClientId=probe)
