@@ -82,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
         b = o["baseline"]
         sk = "" if b["sklearn_fit_ms"] is None else f", sklearn GP fit {b['sklearn_fit_ms']:.1f} ms"
         print(f"overhead at {o['n_obs']} obs, {o['d']}-D: ucb {o['ucb']['ms_per_iter']:.1f} ms/iter, "
-              f"ei {o['ei']['ms_per_iter']:.1f} ms/iter (baselines: Cholesky solve {b['cholesky_ms']:.3f} ms{sk})")
+              f"ei {o['ei']['ms_per_iter']:.1f} ms/iter, failure-aware ei {o['ei_fa']['ms_per_iter']:.1f} ms/iter "
+              f"(baselines: Cholesky solve {b['cholesky_ms']:.3f} ms{sk})")
     if args.json is not None:
         save_json(out, args.json)
     return 0

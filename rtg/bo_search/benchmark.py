@@ -46,6 +46,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from rtg.bo_search.peers import PEERS
 from rtg.bo_search.search import CEM, GPUCB, WARPS, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
 from rtg.errors import ConfigError, SearchError
 
@@ -76,7 +77,10 @@ BENCH_METHODS: dict[str, Callable[..., Search]] = {
     "ei": ExpectedImprovement,
     "random": RandomSearch,
     "cem": CEM,
+    **PEERS,
 }
+"""Benchmark methods by name; ``skopt`` and ``botorch`` are the optional peers (:mod:`rtg.bo_search.peers`,
+run with their libraries' own defaults, ``rtg[peers]``)."""
 
 
 class GraspQualityProblem(Protocol):
@@ -472,7 +476,8 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
     solve of the same size, ``ratio_sklearn_fit`` = ms_per_iter / one scikit-learn GP fit of the same data.
 
     Returns:
-        ``{"ucb": {...}, "ei": {...}, "baseline": {...}, "n_obs", "d"}``; per method ``ms_warm``,
+        ``{"ucb": {...}, "ei": {...}, "ei_fa": {...}, "baseline": {...}, "n_obs", "d"}`` (``ei_fa``: EI with
+        ``failure_below``, which fits a second GP on success labels); per method ``ms_warm``,
         ``ms_multistart``, ``ms_per_iter``, ``ratio_cholesky``, ``ratio_sklearn_fit`` (None without sklearn).
     """
     rng = np.random.default_rng(seed)
@@ -486,8 +491,15 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
     with _single_thread_blas():
         base = _baselines(U, y, repeats)
     out["baseline"] = base
-    for name, cls in (("ucb", GPUCB), ("ei", ExpectedImprovement)):
-        s = cls(bounds, n_obs + 1, periodic={d - 1: np.pi})
+    # "ei_fa": the benchmark's failure-aware EI, with the worst fifth of the history labelled as failures
+    fail = float(np.quantile(y, 0.2))
+    makers: tuple[tuple[str, Callable[[], Search]], ...] = (
+        ("ucb", lambda: GPUCB(bounds, n_obs + 1, periodic={d - 1: np.pi})),
+        ("ei", lambda: ExpectedImprovement(bounds, n_obs + 1, periodic={d - 1: np.pi})),
+        ("ei_fa", lambda: ExpectedImprovement(bounds, n_obs + 1, periodic={d - 1: np.pi}, failure_below=fail)),
+    )
+    for name, make in makers:
+        s = make()
         s._reset(rng)
         warm, multi = [], []
         with _single_thread_blas():

@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import ndtr
 from scipy.stats import norm, qmc, rankdata
 
 from rtg.bo_search.acquisition import expected_improvement, srinivas_beta, ucb
@@ -378,7 +379,9 @@ class ExpectedImprovement(_GPSearch):
     (+1 success, −1 failure; same kernel family and periods, own hyperparameters) and
     ``P(success | x) = Φ(μ_c(x) / √(1 + σ_c²(x)))`` (the probit predictive of a latent GP). The objective GP
     still sees every finite value (failures included), so the signed quality keeps leading the search.
-    The weighting applies once both labels have been observed.
+    The weighting applies once both labels have been observed. The label GP's hyperparameters are refitted
+    (multi-start) every ``refit_every`` rounds and kept in between (the GP is only conditioned on the new
+    labels): it halves the cost of a round, and P(success) is a smooth weight that needs no finer fit.
 
     Args:
         xi: ξ ≥ 0, in units of the standard deviation of the observed outputs.
@@ -403,6 +406,7 @@ class ExpectedImprovement(_GPSearch):
         self._gpc = GaussianProcess(np.array([[0.0, 1.0]] * self.d), periodic=self._unit_periods,
                                     config=self.gp_config)
         self._pfeas: Callable[[np.ndarray], np.ndarray] | None = None
+        self._gpc_fitted = False
 
     def _propose(self, q: int, U: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         self._pfeas = None
@@ -410,12 +414,15 @@ class ExpectedImprovement(_GPSearch):
             ok = np.isfinite(y)
             lab = np.where(y[ok] <= self.failure_below, -1.0, 1.0)
             if ok.sum() >= 2 and np.unique(lab).size == 2:
-                restarts = self.gp_config.n_restarts if self._round % self.refit_every == 0 else 0
-                gpc = self._gpc.fit(U[ok], lab, rng=rng, n_restarts=restarts)
+                if self._round % self.refit_every == 0 or not self._gpc_fitted:
+                    gpc = self._gpc.fit(U[ok], lab, rng=rng, n_restarts=self.gp_config.n_restarts)
+                    self._gpc_fitted = True
+                else:  # between multi-start refits: same hyperparameters, conditioned on the new labels
+                    gpc = self._gpc.condition(U[ok], lab)
 
                 def pfeas(Uq: np.ndarray) -> np.ndarray:
                     mu, sd = gpc.predict(Uq)
-                    return norm.cdf(mu / np.sqrt(1.0 + sd * sd))
+                    return ndtr(mu / np.sqrt(1.0 + sd * sd))
 
                 self._pfeas = pfeas
         return super()._propose(q, U, y, rng)

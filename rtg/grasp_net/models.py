@@ -181,6 +181,14 @@ ARCHITECTURES: dict[str, GQCNNConfig] = {
         fc_pose=16,
         fc_merge=128,
     ),
+    # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters, about the same training
+    # samples/s on one core (the extra work is in the small 8x8 / fc layers).
+    "gqcnn-cpu-wide": GQCNNConfig(
+        convs=((5, 16, 2, False), (3, 32, 2, False), (3, 64, 2, False)),
+        fc_image=256,
+        fc_pose=16,
+        fc_merge=256,
+    ),
     # A still smaller candidate (half the channels): ~2.6x fewer FLOPs than gqcnn-cpu.
     "gqcnn-cpu-tiny": GQCNNConfig(
         convs=((5, 8, 2, False), (3, 16, 2, False), (3, 32, 2, False)),

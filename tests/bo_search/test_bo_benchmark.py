@@ -143,7 +143,7 @@ def test_measure_overhead_reports_ratios() -> None:
     o = measure_overhead(n_obs=20, repeats=1)
     b = o["baseline"]
     assert b["cholesky_ms"] > 0
-    for m in ("ucb", "ei"):
+    for m in ("ucb", "ei", "ei_fa"):
         assert o[m]["ratio_cholesky"] == pytest.approx(o[m]["ms_per_iter"] / b["cholesky_ms"])
         if b["sklearn_fit_ms"] is not None:
             assert o[m]["ratio_sklearn_fit"] == pytest.approx(o[m]["ms_per_iter"] / b["sklearn_fit_ms"])
