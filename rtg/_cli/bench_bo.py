@@ -19,6 +19,10 @@ JSON (``--json PATH``):
 Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
 GP on misses/collisions at the problem's floor) and ``--ei-xi 0.5``; ``--no-failure-aware --ei-xi 0.01``
 gives the earlier plain-EI benchmark. The star prism's paper figure (105 trials) needs ``--budget 120``.
+
+With ``--json PATH`` the finished parts (each object's grid optimum, each method's seeds) are kept in
+``PATH.partial`` as they finish; ``--resume`` continues an interrupted run from it (same options, same
+result), and a finished run deletes it.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import time
 from pathlib import Path
 
 from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
+from rtg.errors import ConfigError
 
 __all__ = ["add_arguments", "run"]
 
@@ -58,6 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue an interrupted run from JSON.partial (needs --json and the same options)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,7 +72,12 @@ def run(args: argparse.Namespace) -> int:
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
                       warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi)
     t0 = time.perf_counter()
-    out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out)
+    partial = None if args.json is None else Path(str(args.json) + ".partial")
+    if args.resume and partial is None:
+        raise ConfigError("--resume: needs --json PATH (the checkpoint is PATH.partial)")
+    if partial is not None and partial.exists() and not args.resume:
+        partial.unlink()  # a fresh run
+    out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out, checkpoint=partial)
     if not args.no_overhead:
         out["overhead"] = measure_overhead()
     out["wall_seconds"] = time.perf_counter() - t0
@@ -86,4 +98,5 @@ def run(args: argparse.Namespace) -> int:
               f"(baselines: Cholesky solve {b['cholesky_ms']:.3f} ms{sk})")
     if args.json is not None:
         save_json(out, args.json)
+        partial.unlink(missing_ok=True)
     return 0

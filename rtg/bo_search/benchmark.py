@@ -314,8 +314,25 @@ def _summary(v: np.ndarray, budget: int) -> dict:
             "n_seeds": int(v.size), "n_reached": int(np.sum(v <= budget))}
 
 
+def _load_checkpoint(path: Path | None, cfg_dict: dict) -> dict:
+    """Finished (dims, object) grids and (dims, object, method) runs of an interrupted run with the same config."""
+    if path is None or not Path(path).exists():
+        return {}
+    try:
+        ck = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"{path}: not a readable benchmark checkpoint ({e}); delete it to start afresh") from e
+    if ck.get("config") != cfg_dict:
+        diff = sorted(k for k in set(cfg_dict) | set(ck.get("config", {}))
+                      if cfg_dict.get(k) != ck.get("config", {}).get(k))
+        raise ConfigError(f"{path}: checkpoint of another configuration (differs in {diff}); "
+                          f"run with the same options or delete it")
+    return ck.get("done", {})
+
+
 def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | None = None,
-                  problem_factory: Callable[[str, int], GraspQualityProblem] | None = None) -> dict:
+                  problem_factory: Callable[[str, int], GraspQualityProblem] | None = None,
+                  checkpoint: Path | None = None) -> dict:
     """Run every (dims, object, method, seed) search and summarise trials-to-level.
 
     Args:
@@ -323,6 +340,10 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
         progress: show a tqdm bar.
         plot_dir: where to write ``convergence_<dims>d.png`` (median best-so-far / y* vs trials per object).
         problem_factory: ``(object, dims) -> problem``; default :class:`PrimitiveGraspProblem`.
+        checkpoint: a JSON file updated atomically after each object's grid and each (object, method)'s
+            seeds. If it exists (same config), the finished parts are read back instead of recomputed, so
+            an interrupted run resumes where it stopped with the same result; a checkpoint of another
+            config is a :class:`~rtg.errors.ConfigError`.
 
     Returns:
         JSON-ready dict: ``results[dims][object][method]["trials_to"][level]`` =
@@ -332,6 +353,14 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     from tqdm import tqdm
 
     factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric))
+    cfg_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}
+    cfg_dict = json.loads(json.dumps(cfg_dict))  # as it reads back from the file
+    done = _load_checkpoint(checkpoint, cfg_dict)
+
+    def save() -> None:
+        if checkpoint is not None:
+            save_json({"config": cfg_dict, "done": done}, Path(checkpoint))
+
     total = len(cfg.dims) * len(cfg.objects) * len(cfg.methods) * cfg.repeats
     bar = tqdm(total=total, desc="bench bo", disable=not progress)
     results: dict = {}
@@ -342,13 +371,24 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
         for obj in cfg.objects:
             prob = factory(obj, int(dims))
             try:
-                t0 = time.perf_counter()
-                shape = (cfg.grid_2d,) * 2 if dims == "2" else cfg.grid_4d
-                x_star, y_grid, n_grid = dense_grid_optimum(prob, shape)
-                grid_s = time.perf_counter() - t0
+                part = done.setdefault(dims, {}).setdefault(obj, {"runs": {}, "seconds": {}})
+                if "grid" not in part:
+                    t0 = time.perf_counter()
+                    shape = (cfg.grid_2d,) * 2 if dims == "2" else cfg.grid_4d
+                    xg, yg, ng = dense_grid_optimum(prob, shape)
+                    part["grid"] = {"x": xg.tolist(), "y": yg, "n": ng, "seconds": time.perf_counter() - t0}
+                    save()
+                x_star, y_grid = np.asarray(part["grid"]["x"]), float(part["grid"]["y"])
+                n_grid, grid_s = int(part["grid"]["n"]), float(part["grid"]["seconds"])
                 runs: dict[str, list] = {}
                 secs: dict[str, float] = {}
                 for m in cfg.methods:
+                    if m in part["runs"]:  # finished before an interruption
+                        runs[m] = [np.array([np.nan if v is None else v for v in b], dtype=np.float64)
+                                   for b in part["runs"][m]]
+                        secs[m] = float(part["seconds"][m])
+                        bar.update(cfg.repeats)
+                        continue
                     runs[m] = []
                     t1 = time.perf_counter()
                     for r in range(cfg.repeats):
@@ -356,6 +396,10 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                         runs[m].append(res.best_so_far)
                         bar.update(1)
                     secs[m] = time.perf_counter() - t1
+                    # NaN (no finite value yet) is stored as null and read back as NaN
+                    part["runs"][m] = [[None if not np.isfinite(v) else float(v) for v in b] for b in runs[m]]
+                    part["seconds"][m] = secs[m]
+                    save()
                 y_found = max(float(np.nanmax(b)) for v in runs.values() for b in v)
                 y_star = max(y_grid, y_found)
                 if not y_star > 0:
@@ -388,9 +432,8 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     plots = []
     if plot_dir is not None:
         plots = _plot(curves, Path(plot_dir), cfg.budget)
-    return {"config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
-            "results": results, "paper": {k: dict(zip(LEVELS, v)) for k, v in PAPER_TARGETS.items()},
-            "plots": plots}
+    return {"config": cfg_dict, "results": results,
+            "paper": {k: dict(zip(LEVELS, v)) for k, v in PAPER_TARGETS.items()}, "plots": plots}
 
 
 def _plot(curves: dict, out: Path, budget: int) -> list[str]:

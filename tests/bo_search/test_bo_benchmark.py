@@ -161,3 +161,57 @@ def test_bench_passes_tuned_ei_settings() -> None:
     assert _make("ei", _Bump("glass", 2), cfg).failure_below is None  # a problem without a floor
     with pytest.raises(ConfigError, match="ei_xi"):
         BenchConfig(ei_xi=-0.1)
+
+
+class _NanFirst(_Bump):
+    """_Bump with NaN for x < −0.5: some best-so-far traces start with NaN (stored as null in the checkpoint)."""
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        y = super().__call__(X)
+        return np.where(np.atleast_2d(X)[:, 0] < -0.5, np.nan, y)
+
+
+def test_interrupted_run_resumes_to_the_same_result(tmp_path) -> None:
+    cfg = BenchConfig(objects=("sphere", "glass"), methods=("random", "ei"), repeats=3, budget=10, grid_2d=21)
+    full = run_benchmark(cfg, progress=False, problem_factory=_NanFirst)
+    ck = tmp_path / "bench.json.partial"
+    made: list[str] = []
+
+    def dies_on_glass_ei(name: str, dims: int) -> _NanFirst:
+        made.append(name)
+        p = _NanFirst(name, dims)
+        if name == "glass":
+            calls = {"n": 0}
+            inner = p.__call__
+
+            def call(X: np.ndarray) -> np.ndarray:  # the grid (1 call) and random's 3 x 10 calls, then EI dies
+                calls["n"] += 1
+                if calls["n"] > 1 + 3 * 10:
+                    raise KeyboardInterrupt
+                return inner(X)
+
+            return type("Dying", (), {"bounds": p.bounds, "periodic": {}, "__call__": staticmethod(call)})()
+        return p
+
+    with pytest.raises(KeyboardInterrupt):
+        run_benchmark(cfg, progress=False, problem_factory=dies_on_glass_ei, checkpoint=ck)
+    saved = json.loads(ck.read_text())["done"]["2"]
+    assert set(saved["sphere"]["runs"]) == {"random", "ei"} and set(saved["glass"]["runs"]) == {"random"}
+    # resume: only glass/EI is searched again; the result equals the uninterrupted run
+    calls: list[int] = []
+
+    def counting(name: str, dims: int) -> _NanFirst:
+        p = _NanFirst(name, dims)
+        inner = p.__call__
+        return type("Counting", (), {"bounds": p.bounds, "periodic": {},
+                                     "__call__": staticmethod(lambda X: calls.append(len(X)) or inner(X))})()
+
+    resumed = run_benchmark(cfg, progress=False, problem_factory=counting, checkpoint=ck)
+    assert sum(calls) == 3 * 10  # glass's EI seeds only, no grid, no other method
+    for obj in ("sphere", "glass"):
+        for m in ("random", "ei"):
+            assert resumed["results"]["2"][obj][m]["trials_to"] == full["results"]["2"][obj][m]["trials_to"]
+            assert resumed["results"]["2"][obj][m]["curve_median"] == full["results"]["2"][obj][m]["curve_median"]
+    with pytest.raises(ConfigError, match="another configuration"):
+        run_benchmark(BenchConfig(objects=("sphere",), methods=("random",), repeats=2, budget=10, grid_2d=21),
+                      progress=False, problem_factory=_NanFirst, checkpoint=ck)
