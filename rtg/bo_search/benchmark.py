@@ -24,7 +24,9 @@ object's characteristic length):
   jaw-axis angle about the vertical in [−π/2, π/2), periodic with period π.
 
 The global optimum y* of each problem is the maximum over a dense grid (computed once per run and object),
-raised to the best value any search found if that is higher (reported as ``optimum_source``). y* > 0 is the
+raised to the best value any search found if that is higher (reported as ``optimum_source``). How hard a
+level is shows in ``grid_share_within[level]``: the share of the grid within that level of y* (a uniform
+random search needs about 1 / share trials on average). y* > 0 is the
 optimum of ε for both metrics (the signed value equals ε wherever it is positive). A method reaches level
 p % at the first trial with ``best_so_far ≥ (1 − p/100) · y*`` — a positive threshold, so only a force-closure
 grasp within p % of the best ε counts, whatever the metric searched; a run that never does counts as
@@ -207,12 +209,16 @@ class PrimitiveGraspProblem:
         return np.array([self._cache[k] for k in keys])
 
 
-def dense_grid_optimum(problem: GraspQualityProblem, shape: Sequence[int], chunk: int = 4096
-                       ) -> tuple[np.ndarray, float, int]:
+def dense_grid_optimum(problem: GraspQualityProblem, shape: Sequence[int], chunk: int = 4096, *,
+                       keep_above: float | None = None) -> tuple:
     """Maximum of the problem over a full grid (cell centres for periodic dims, end points otherwise).
 
+    Args:
+        keep_above: also return every grid value ``>= keep_above · y*`` (y* > 0), sorted descending: enough
+            to count the share of the grid within a level of any optimum ≥ the grid's.
+
     Returns:
-        (x* (d,), y*, number of grid points).
+        (x* (d,), y*, number of grid points), plus the kept values (k,) when ``keep_above`` is given.
     """
     b = np.asarray(problem.bounds)
     axes = []
@@ -223,12 +229,17 @@ def dense_grid_optimum(problem: GraspQualityProblem, shape: Sequence[int], chunk
             axes.append(np.linspace(b[i, 0], b[i, 1], m))
     G = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(shape))
     best_y, best_x = -np.inf, G[0]
+    values = []
     for s in range(0, len(G), chunk):
         y = problem(G[s : s + chunk])
+        values.append(np.asarray(y, dtype=np.float64))
         j = int(np.argmax(y))
         if y[j] > best_y:
             best_y, best_x = float(y[j]), G[s + j]
-    return best_x, best_y, len(G)
+    if keep_above is None:
+        return best_x, best_y, len(G)
+    v = np.concatenate(values)
+    return best_x, best_y, len(G), -np.sort(-v[v >= keep_above * best_y])
 
 
 @dataclass(frozen=True)
@@ -375,8 +386,9 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                 if "grid" not in part:
                     t0 = time.perf_counter()
                     shape = (cfg.grid_2d,) * 2 if dims == "2" else cfg.grid_4d
-                    xg, yg, ng = dense_grid_optimum(prob, shape)
-                    part["grid"] = {"x": xg.tolist(), "y": yg, "n": ng, "seconds": time.perf_counter() - t0}
+                    xg, yg, ng, top = dense_grid_optimum(prob, shape, keep_above=0.75)
+                    part["grid"] = {"x": xg.tolist(), "y": yg, "n": ng, "seconds": time.perf_counter() - t0,
+                                    "top": top.tolist()}
                     save()
                 x_star, y_grid = np.asarray(part["grid"]["x"]), float(part["grid"]["y"])
                 n_grid, grid_s = int(part["grid"]["n"]), float(part["grid"]["seconds"])
@@ -405,8 +417,12 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                 if not y_star > 0:
                     raise SearchError(f"{obj} ({dims}-D): no force-closure grasp found (optimum {y_star:g} <= 0); "
                                       f"the levels (1 - p) * y* need y* > 0")
+                top = np.asarray(part["grid"]["top"])
+                share = {lev: float(np.sum(top >= (1.0 - int(lev) / 100.0) * y_star - 1e-15) / n_grid)
+                         for lev in LEVELS}
                 entry: dict = {"optimum": {"y_star": y_star, "y_grid": y_grid, "x_grid": x_star.tolist(),
                                            "grid_points": n_grid, "grid_seconds": grid_s,
+                                           "grid_share_within": share,
                                            "optimum_source": "grid" if y_grid >= y_found else "search",
                                            "bounds": np.asarray(prob.bounds).tolist()}}
                 curves[dims][obj] = {}

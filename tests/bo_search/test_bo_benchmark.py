@@ -36,6 +36,10 @@ def test_run_benchmark_layout_and_counts(tmp_path) -> None:
     out = run_benchmark(cfg, progress=False, plot_dir=tmp_path, problem_factory=_Bump)
     e = out["results"]["2"]["sphere"]
     assert e["optimum"]["y_star"] == pytest.approx(2.0)
+    # share of the grid within 20 % of the bump: r² <= 0.05, π · 0.05 / 4 of the square
+    share = e["optimum"]["grid_share_within"]
+    assert share["20"] == pytest.approx(np.pi * 0.05 / 4, rel=0.1)
+    assert share["20"] > share["10"] > share["5"] > 0
     for m in ("random", "ucb"):
         for lev in ("20", "10", "5"):
             s = e[m]["trials_to"][lev]
@@ -96,6 +100,10 @@ def test_levels_with_a_signed_objective() -> None:
     out = run_benchmark(cfg, progress=False, problem_factory=_SignedBump)
     e = out["results"]["2"]["glass"]
     assert e["optimum"]["y_star"] == pytest.approx(2.0)
+    # share of the grid within 20 % of the bump: r² <= 0.05, π · 0.05 / 4 of the square
+    share = e["optimum"]["grid_share_within"]
+    assert share["20"] == pytest.approx(np.pi * 0.05 / 4, rel=0.1)
+    assert share["20"] > share["10"] > share["5"] > 0
     from rtg.bo_search import RandomSearch
 
     for lev, frac in (("20", 0.8), ("5", 0.95)):
