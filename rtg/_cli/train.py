@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--label", dest="label_field", default=None,
                         help="robust_ferrari_canny (default), ferrari_canny, force_closure, grasp_success")
     parser.add_argument("--no-augment", action="store_true", help="turn Dex-Net augmentation off")
+    parser.add_argument("--augment-scale-z", action=argparse.BooleanOptionalAction, default=None,
+                        help="the multiplicative depth noise scales the gripper depth z too")
     parser.add_argument("--class-weighting", action="store_true", help="inverse-frequency class weights")
     parser.add_argument("--num-workers", type=int, default=None)
     parser.add_argument("--resume", action="store_true", help="continue RUN from its last checkpoint")
@@ -51,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         split=args.split,
         label_field=args.label_field,
         augment=False if args.no_augment else None,
+        augment_scale_z=args.augment_scale_z,
         class_weighting=True if args.class_weighting else None,
         num_workers=args.num_workers,
     )

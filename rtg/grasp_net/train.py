@@ -59,6 +59,8 @@ class TrainConfig:
         split: stored split to train on (``"object_wise"``, ``"image_wise"``, ``"pose_wise"``).
         label_field: ``"robust_ferrari_canny"`` (> metric_thresh) or another label field.
         augment: Dex-Net augmentation on the training batches.
+        augment_scale_z: the augmentation's multiplicative depth factor scales the gripper depth z too
+            (a camera depth-scale error; :func:`rtg.grasp_net.augment.augment_batch`), not the image alone.
         class_weighting: weight the loss by inverse class frequency of the training split (against the
             "predicts all-negative" collapse on imbalanced data).
         num_workers: DataLoader worker processes.
@@ -77,6 +79,7 @@ class TrainConfig:
     split: str = "object_wise"
     label_field: str = "robust_ferrari_canny"
     augment: bool = True
+    augment_scale_z: bool = False
     class_weighting: bool = False
     num_workers: int = 0
     eval_batch_size: int = 1024
@@ -352,7 +355,9 @@ def train_model(
         tr_probs, tr_labels = [], []
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{config.epochs}", unit="batch", disable=not progress, leave=False)
         for step, (im, z, y) in enumerate(bar):
-            if config.augment:
+            if config.augment and config.augment_scale_z:
+                im, z = augment_batch(im, _rng(config.seed, epoch, step), z=z)
+            elif config.augment:
                 im = augment_batch(im, _rng(config.seed, epoch, step))
             im, z, y = im.to(device), z.to(device), y.to(device)
             logits = model(*norm.apply(im, z))

@@ -68,6 +68,18 @@ def test_augmentation_is_seeded_and_dexnet_shaped() -> None:
     assert c > 0.9 and 0.002 < n.std().item() < 0.006
 
 
+def test_augmentation_can_scale_the_gripper_depth_with_the_image() -> None:
+    im = torch.rand(500, 1, 32, 32) * 0.1 + 0.65
+    z = torch.rand(500, 1) * 0.1 + 0.6
+    plain = augment_batch(im, np.random.default_rng(8))
+    with_z, z_out = augment_batch(im, np.random.default_rng(8), z=z)
+    assert torch.equal(plain, with_z)  # same draws: z changes nothing about the images
+    factor = augment_batch(im, np.random.default_rng(8), z=z, noise_prob=0.0, flip_prob=0.0)[0] / im
+    torch.testing.assert_close(z_out / z, factor[:, :, 0, 0], rtol=1e-6, atol=0)  # the image's own factor
+    assert z_out.shape == z.shape and augment_batch(im, np.random.default_rng(8), z=z[:, 0])[1].shape == (500,)
+    assert (z_out / z).std().item() == pytest.approx(1000**-0.5, rel=0.15)
+
+
 def test_normalization_matches_numpy(small_h5: Path) -> None:
     with GraspDatasetReader(small_h5) as r:
         train, _ = r.split("object_wise")
