@@ -379,21 +379,26 @@ class ExpectedImprovement(_GPSearch):
     (+1 success, −1 failure; same kernel family and periods, own hyperparameters) and
     ``P(success | x) = Φ(μ_c(x) / √(1 + σ_c²(x)))`` (the probit predictive of a latent GP). The objective GP
     still sees every finite value (failures included), so the signed quality keeps leading the search.
-    The weighting applies once both labels have been observed. The label GP's hyperparameters are refitted
-    (multi-start) every ``refit_every`` rounds and kept in between (the GP is only conditioned on the new
-    labels): it halves the cost of a round, and P(success) is a smooth weight that needs no finer fit.
+    The weighting applies once both labels have been observed. ``label_fit="every"`` (default) refits the
+    label GP's hyperparameters every round like the objective GP's; ``"multistart"`` refits them only on the
+    multi-start rounds and conditions in between (cheaper, but measured worse on the mug benchmark:
+    trials to 20 % 44 vs 27.5 in the median over 20 seeds).
 
     Args:
         xi: ξ ≥ 0, in units of the standard deviation of the observed outputs.
         failure_below: threshold at or below which an evaluation counts as a failure, or ``None`` (plain EI).
+        label_fit: ``"every"`` or ``"multistart"``, when the label GP's hyperparameters are refitted.
         Other arguments: see :class:`GPUCB`.
     """
 
     name = "ei"
 
     def __init__(self, bounds: object, budget: int = 50, *, xi: float = 0.01, failure_below: float | None = None,
-                 **kwargs: object) -> None:
+                 label_fit: str = "every", **kwargs: object) -> None:
         super().__init__(bounds, budget, **kwargs)
+        if label_fit not in ("every", "multistart"):
+            raise ConfigError(f"label_fit: expected 'every' or 'multistart', found {label_fit!r}")
+        self.label_fit = label_fit
         if not xi >= 0:
             raise ConfigError(f"xi: expected >= 0, found {xi!r}")
         self.xi = float(xi)
@@ -414,10 +419,11 @@ class ExpectedImprovement(_GPSearch):
             ok = np.isfinite(y)
             lab = np.where(y[ok] <= self.failure_below, -1.0, 1.0)
             if ok.sum() >= 2 and np.unique(lab).size == 2:
-                if self._round % self.refit_every == 0 or not self._gpc_fitted:
-                    gpc = self._gpc.fit(U[ok], lab, rng=rng, n_restarts=self.gp_config.n_restarts)
+                restarts = self.gp_config.n_restarts if self._round % self.refit_every == 0 else 0
+                if self.label_fit == "every" or restarts or not self._gpc_fitted:
+                    gpc = self._gpc.fit(U[ok], lab, rng=rng, n_restarts=restarts)
                     self._gpc_fitted = True
-                else:  # between multi-start refits: same hyperparameters, conditioned on the new labels
+                else:  # "multistart": between multi-start refits keep the hyperparameters, condition only
                     gpc = self._gpc.condition(U[ok], lab)
 
                 def pfeas(Uq: np.ndarray) -> np.ndarray:

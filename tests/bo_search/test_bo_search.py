@@ -219,6 +219,8 @@ def test_failure_below_validated_and_off_by_default() -> None:
 
     with pytest.raises(ConfigError, match="failure_below"):
         ExpectedImprovement(BRANIN.bounds, 10, failure_below=float("nan"))
+    with pytest.raises(ConfigError, match="label_fit"):
+        ExpectedImprovement(BRANIN.bounds, 10, failure_below=0.0, label_fit="never")
     s = ExpectedImprovement(BRANIN.bounds, 10)
     s.maximize(BRANIN.f, np.random.default_rng(0))
     assert s.failure_below is None and s.success_probability(np.zeros((1, 2))) is None
