@@ -31,7 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="robust_ferrari_canny (default), ferrari_canny, force_closure, grasp_success")
     parser.add_argument("--no-augment", action="store_true", help="turn Dex-Net augmentation off")
     parser.add_argument("--augment-scale-z", action=argparse.BooleanOptionalAction, default=None,
-                        help="the multiplicative depth noise scales the gripper depth z too")
+                        help="the multiplicative depth noise scales the gripper depth z too (default on; "
+                             "--no-augment-scale-z: Dex-Net's image-only noise)")
     parser.add_argument("--class-weighting", action="store_true", help="inverse-frequency class weights")
     parser.add_argument("--num-workers", type=int, default=None)
     parser.add_argument("--resume", action="store_true", help="continue RUN from its last checkpoint")

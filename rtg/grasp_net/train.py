@@ -60,7 +60,9 @@ class TrainConfig:
         label_field: ``"robust_ferrari_canny"`` (> metric_thresh) or another label field.
         augment: Dex-Net augmentation on the training batches.
         augment_scale_z: the augmentation's multiplicative depth factor scales the gripper depth z too
-            (a camera depth-scale error; :func:`rtg.grasp_net.augment.augment_batch`), not the image alone.
+            (a camera depth-scale error; :func:`rtg.grasp_net.augment.augment_batch`), not the image alone
+            as in Dex-Net. Default on: object-wise validation accuracy 91.1 % against 89.9 % with Dex-Net's
+            image-only factor, same data, seed and schedule (BENCHMARKS.md).
         class_weighting: weight the loss by inverse class frequency of the training split (against the
             "predicts all-negative" collapse on imbalanced data).
         num_workers: DataLoader worker processes.
@@ -79,7 +81,7 @@ class TrainConfig:
     split: str = "object_wise"
     label_field: str = "robust_ferrari_canny"
     augment: bool = True
-    augment_scale_z: bool = False
+    augment_scale_z: bool = True
     class_weighting: bool = False
     num_workers: int = 0
     eval_batch_size: int = 1024
