@@ -31,18 +31,16 @@ from rtg.errors import ConfigError
 __all__ = ["SkoptSearch", "BoTorchSearch", "PEERS", "peer_available"]
 
 
-def _require(module: str, extra: str = "peers") -> None:
-    import importlib.util
-
-    if importlib.util.find_spec(module) is None:
-        raise ConfigError(f"{module} is not installed: pip install 'rtg[{extra}]' to run this peer")
-
-
 def peer_available(name: str) -> bool:
-    """Whether the library behind the peer ``name`` (a key of :data:`PEERS`) can be imported."""
+    """Whether the library behind the peer ``name`` (a key of :data:`PEERS`, also its module) can be imported."""
     import importlib.util
 
-    return importlib.util.find_spec({"skopt": "skopt", "botorch": "botorch"}[name]) is not None
+    return importlib.util.find_spec(name) is not None
+
+
+def _require(name: str) -> None:
+    if not peer_available(name):
+        raise ConfigError(f"{name} is not installed: pip install 'rtg[peers]' to run this peer")
 
 
 class SkoptSearch(Search):

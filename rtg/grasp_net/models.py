@@ -181,8 +181,8 @@ ARCHITECTURES: dict[str, GQCNNConfig] = {
         fc_pose=16,
         fc_merge=128,
     ),
-    # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters, about the same training
-    # samples/s on one core (the extra work is in the small 8x8 / fc layers).
+    # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters at 0.9x the training
+    # samples/s on one core (the extra work is in the small 8x8 / fc layers); measured no more accurate.
     "gqcnn-cpu-wide": GQCNNConfig(
         convs=((5, 16, 2, False), (3, 32, 2, False), (3, 64, 2, False)),
         fc_image=256,
