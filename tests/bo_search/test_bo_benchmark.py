@@ -183,10 +183,8 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path) -> None:
     cfg = BenchConfig(objects=("sphere", "glass"), methods=("random", "ei"), repeats=3, budget=10, grid_2d=21)
     full = run_benchmark(cfg, progress=False, problem_factory=_NanFirst)
     ck = tmp_path / "bench.json.partial"
-    made: list[str] = []
 
     def dies_on_glass_ei(name: str, dims: int) -> _NanFirst:
-        made.append(name)
         p = _NanFirst(name, dims)
         if name == "glass":
             calls = {"n": 0}
