@@ -14,6 +14,7 @@ JSON (``--json PATH``):
   otherwise, misses/collisions at a floor below every signed value) or ``eps`` (0 without force closure).
   Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
   metrics, since the signed value is ε wherever it is positive), so only force-closure grasps count;
+* ``config.normal_model``: the contact-normal model (``--normal-model patch|pad``, :mod:`rtg.grasp.contacts`);
 * ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
 
 Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
@@ -59,6 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--failure-aware", action=argparse.BooleanOptionalAction, default=True,
                         help="EI weighted by P(success) from a label GP on misses/collisions (default on)")
     parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
+    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+                        help="contact normals: 'patch' (default, the dataset's: the surface normal where the rays "
+                             "land) or 'pad' (a flat pad touching an edge or tip inside it pushes along its own "
+                             "normal)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -70,7 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
-                      warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi)
+                      warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi,
+                      normal_model=args.normal_model)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")
     if args.resume and partial is None:

@@ -33,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="share of uniformly random grasps in the mask (rest antipodal; default 0.25)")
     parser.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std, metres (default 0)")
     parser.add_argument("--physics", action="store_true", help="also compute grasp_success with a floating Panda hand")
+    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+                        help="contact normals for the labels: 'patch' (default, the shipped dataset's) or 'pad' "
+                             "(a flat pad touching an edge or tip inside it pushes along its own normal)")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--backend", default="process", choices=("process", "ray"))
     parser.add_argument("--seed", type=int, default=0)
@@ -52,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = GenerateConfig(
         split=args.split, num_objects=args.objects, poses_per_object=args.poses, cameras_per_pose=args.cameras,
         grasps_per_image=per_image, random_fraction=args.random_fraction, seed=args.seed,
-        depth_noise_std=args.depth_noise, physics=args.physics,
+        depth_noise_std=args.depth_noise, physics=args.physics, normal_model=args.normal_model,
     )
     summary = generate_dataset(
         cfg, args.out, workers=args.workers, backend=args.backend, resume=args.resume, overwrite=args.overwrite,

@@ -18,6 +18,10 @@ object's characteristic length):
 * ``metric="eps"``: :func:`rtg.grasp.quality.ferrari_canny`, 0 without force closure, misses and collisions
   0 (the plateau of the first version).
 
+* Contact normals: ``normal_model="patch"`` (default, the dataset's model: the object's surface normal where
+  the pad's rays land) or ``"pad"`` (a rigid flat pad touching an edge, tip or tangent point inside the pad
+  pushes along its own normal); see :mod:`rtg.grasp.contacts`.
+
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
   object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
 * 4-D: ``(x, y, δ, θ)``: δ ∈ [0.005, min(0.05, height)] m below the top (Dex-Net's gripper depths), θ the
@@ -106,9 +110,11 @@ class PrimitiveGraspProblem:
             wrench-space distance to force closure otherwise); ``"eps"`` — :func:`rtg.grasp.quality.ferrari_canny`
             (0 without force closure). Misses and colliding grasps score :attr:`floor`.
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
+        normal_model: contact-normal model, ``"patch"`` or ``"pad"`` (:data:`rtg.grasp.contacts.NORMAL_MODELS`).
     """
 
-    def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None) -> None:
+    def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None,
+                 normal_model: str = "patch") -> None:
         if metric not in METRICS:
             raise ConfigError(f"metric: expected one of {METRICS}, found {metric!r}")
         if name not in PRIMITIVES:
@@ -118,11 +124,14 @@ class PrimitiveGraspProblem:
         import pybullet
         from pybullet_utils import bullet_client
 
-        from rtg.grasp.contacts import find_contacts_batch, gripper_collides
+        from rtg.grasp.contacts import NORMAL_MODELS, find_contacts_batch, gripper_collides
         from rtg.grasp.quality import DEFAULT_TORSION_RADIUS, characteristic_length, ferrari_canny, signed_ferrari_canny
         from rtg.grasp.types import GripperPose
         from rtg.sim.primitives import primitive_urdf
 
+        if normal_model not in NORMAL_MODELS:
+            raise ConfigError(f"normal_model: expected one of {NORMAL_MODELS}, found {normal_model!r}")
+        self.normal_model = normal_model
         self._find, self._collides, self._Pose = find_contacts_batch, gripper_collides, GripperPose
         self.metric = metric
         self._fc = ferrari_canny if metric == "eps" else signed_ferrari_canny
@@ -179,7 +188,7 @@ class PrimitiveGraspProblem:
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         R, P = self.poses(X)
-        contacts = self._find(self.client, self.body, R, P)
+        contacts = self._find(self.client, self.body, R, P, normal_model=self.normal_model)
         out = np.full(X.shape[0], self.floor)
         from scipy.spatial.transform import Rotation
 
@@ -268,6 +277,8 @@ class BenchConfig:
             then the full table): ξ ∈ {0, 0.01, 0.1, 0.3, 0.5, 1}, n_init ∈ {1, 3, 6, 8, 10, 12, 16}, length-scale
             bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won.
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
+        normal_model: contact-normal model of the problems, ``"patch"`` (default, the dataset's) or ``"pad"``
+            (:mod:`rtg.grasp.contacts`).
     """
 
     objects: tuple[str, ...] = PRIMITIVES
@@ -285,6 +296,7 @@ class BenchConfig:
     failure_aware: bool = True
     ei_xi: float = 0.5
     method_kwargs: dict = field(default_factory=dict)
+    normal_model: str = "patch"
 
     def __post_init__(self) -> None:
         for o in self.objects:
@@ -297,6 +309,8 @@ class BenchConfig:
             raise ConfigError(f"BenchConfig.warp: expected one of {WARPS}, found {self.warp!r}")
         if self.metric not in METRICS:
             raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
+        if self.normal_model not in ("patch", "pad"):
+            raise ConfigError(f"BenchConfig.normal_model: expected 'patch' or 'pad', found {self.normal_model!r}")
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
@@ -363,7 +377,8 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     """
     from tqdm import tqdm
 
-    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric))
+    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric,
+                                                                        normal_model=cfg.normal_model))
     cfg_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}
     cfg_dict = json.loads(json.dumps(cfg_dict))  # as it reads back from the file
     done = _load_checkpoint(checkpoint, cfg_dict)

@@ -10,9 +10,24 @@ axis to the other finger's inner face, i.e. along the line the finger sweeps whi
 contact starts at the first hit on the target body over its rays (where the closing finger touches first);
 the contact normal is the hit normal flipped to point into the object. Rays that touch within
 ``contact_tolerance`` (2 mm, pad compliance) of that first touch form the contact patch, whose centroid and
-mean normal are the contact (a flat face seen by the whole pad gives the pad centre). The grasp misses (``None``) when
-either finger's rays hit nothing on the target, or when a finger starts inside the target (Bullet then
-reports hits at fraction 0). Rays whose first hit is another body count as no hit for that ray.
+mean normal are the contact (a flat face seen by the whole pad gives the pad centre).
+
+The contact normal has two models (``normal_model``):
+
+* ``"patch"`` (default; Dex-Net's line-of-action model): the patch's mean hit normal, the object's surface
+  normal where the rays land.
+* ``"pad"`` (rigid flat pad): a flat pad that touches the object at a point inside the pad touches it where
+  the object's normal cone contains the pad's normal (a tangent point of a smooth surface, or an edge or tip
+  of a polyhedron, whose normal is undefined but whose cone holds every normal between its faces'); the
+  contact normal is then the pad's own normal, along the jaw axis. Only when the object still rises towards
+  the pad's rim (half a ray spacing from the first-touch ray in the direction in which the surface climbs,
+  −(tangential part of its hit normal), lies outside the ray grid) does the pad's edge touch a slanted face,
+  and the normal is the patch normal as above (also with ``pad_rays=1``, which cannot tell the two apart).
+  With ray sampling, ``"patch"`` makes an edge or tip of the object report one of its faces' normals,
+  whichever a ray happens to hit; ``"pad"`` does not.
+
+The grasp misses (``None``) when either finger's rays hit nothing on the target, or when a finger starts inside
+the target (Bullet then reports hits at fraction 0). Rays whose first hit is another body count as no hit for that ray.
 """
 
 from __future__ import annotations
@@ -40,7 +55,12 @@ from rtg.grasp.types import (
     GripperPose,
 )
 
-__all__ = ["Contacts", "find_contacts", "find_contacts_batch", "gripper_collides", "pad_ray_offsets"]
+NORMAL_MODELS = ("patch", "pad")
+"""Contact-normal models of :func:`find_contacts_batch` (module docstring)."""
+_GRID_SLACK = 1e-6  # metres
+_FLAT_TANGENT = 1e-6  # |tangential part| of a unit hit normal below which the surface faces the pad squarely
+
+__all__ = ["NORMAL_MODELS", "Contacts", "find_contacts", "find_contacts_batch", "gripper_collides", "pad_ray_offsets"]
 
 # PyBullet refuses more than 16384 rays per rayTestBatch call (and returned one result short at exactly
 # 16384 in our tests); stay well below.
@@ -140,6 +160,7 @@ def find_contacts_batch(
     open_width: float = PANDA_MAX_WIDTH,
     pad_rays: int = 3,
     contact_tolerance: float = 0.002,
+    normal_model: str = "patch",
 ) -> list[Contacts | None]:
     """Jaw contacts for many gripper poses with one ``rayTestBatch`` call (or a few, beyond 8192 rays).
 
@@ -152,6 +173,7 @@ def find_contacts_batch(
         pad_rays: rays per pad side (pad_rays² rays per finger).
         contact_tolerance: pad compliance, metres: rays that touch within this distance of a finger's
             first touch form its contact patch (contact = patch centroid, normal = mean patch normal).
+        normal_model: ``"patch"`` or ``"pad"`` (:data:`NORMAL_MODELS`, module docstring).
 
     Returns:
         S entries, :class:`Contacts` or ``None`` for a miss (see the module docstring).
@@ -163,6 +185,8 @@ def find_contacts_batch(
     w = _check_width(open_width)
     if not contact_tolerance >= 0:
         raise InputError(f"contact_tolerance: expected >= 0 m, found {contact_tolerance}")
+    if normal_model not in NORMAL_MODELS:
+        raise InputError(f"normal_model: expected one of {NORMAL_MODELS}, found {normal_model!r}")
     center = _body_com(client, body_id)
     S = R.shape[0]
     if S == 0:
@@ -210,6 +234,8 @@ def find_contacts_batch(
     weight = patch / np.maximum(patch.sum(axis=2, keepdims=True), 1)
     pts_all = np.einsum("sfk,sfki->sfi", weight, hit_pos)
     nrm_all = -np.einsum("sfk,sfki->sfi", weight, hit_nrm)
+    if normal_model == "pad":
+        nrm_all = _pad_normals(R, off, frac_t, hit_nrm, nrm_all)
     nrm_len = np.linalg.norm(nrm_all, axis=2)
     valid &= np.all(nrm_len > 1e-6, axis=1)
     out: list[Contacts | None] = []
@@ -221,6 +247,42 @@ def find_contacts_batch(
     return out
 
 
+def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np.ndarray,
+                 patch_normals: np.ndarray) -> np.ndarray:
+    """Contact normals of the ``"pad"`` model (module docstring), (S, 2, 3), pointing into the object.
+
+    A finger touches inside its pad when the surface, climbing from the first-touch ray along
+    u = −(tangential part of the hit normal), stays over the sampled pad: the point half a ray spacing
+    uphill lies inside the rays' bounding rectangle. The normal is then the pad's (along the jaw axis);
+    otherwise the pad's rim touches a slanted face and the patch normal is kept. One ray per pad cannot
+    tell the two apart: with ``pad_rays=1`` the patch normals are returned.
+
+    Args:
+        R: (S, 3, 3) TCP-to-world rotations.
+        off: (k, 2) ray offsets (x, z) on the pad, TCP frame, metres (:func:`pad_ray_offsets`).
+        frac_t: (S, 2, k) hit fractions along each ray, ``inf`` where the ray misses the target.
+        hit_nrm: (S, 2, k, 3) world hit normals (pointing out of the object).
+        patch_normals: (S, 2, 3) the ``"patch"`` model's normals (kept where the pad's rim touches).
+    """
+    if off.shape[0] < 2:
+        return patch_normals
+    lo, hi = off.min(axis=0), off.max(axis=0)
+    spacing = [np.diff(np.unique(off[:, c])) for c in range(2)]
+    step = 0.5 * min(float(d.min()) for d in spacing if d.size)
+    first = np.argmin(frac_t, axis=2)  # (S, 2) first-touch ray of each finger
+    n_first = np.take_along_axis(hit_nrm, first[..., None, None], axis=2)[:, :, 0, :]  # (S, 2, 3), world
+    n_local = np.einsum("sji,sfj->sfi", R, n_first)  # TCP frame
+    up = -n_local[..., [0, 2]]  # (S, 2, 2): the direction on the pad in which the surface climbs
+    up_len = np.linalg.norm(up, axis=2)
+    u = up / np.maximum(up_len, 1e-300)[..., None]
+    uphill = off[first] + step * u  # (S, 2, 2)
+    # 1 µm slack: a climb along one pad axis must not leave the grid along the other by the hit normals' noise
+    inside = np.all((uphill >= lo - _GRID_SLACK) & (uphill <= hi + _GRID_SLACK), axis=2) | (up_len < _FLAT_TANGENT)
+    jaw = R[:, :, 1]  # finger 0 (at +y) pushes along −y into the object, finger 1 along +y
+    pad = np.stack([-jaw, jaw], axis=1)  # (S, 2, 3)
+    return np.where(inside[..., None], pad, patch_normals)
+
+
 def find_contacts(
     client: Any,
     body_id: int,
@@ -229,6 +291,7 @@ def find_contacts(
     open_width: float = PANDA_MAX_WIDTH,
     pad_rays: int = 3,
     contact_tolerance: float = 0.002,
+    normal_model: str = "patch",
 ) -> Contacts | None:
     """Where the closing Panda jaws touch the target body, by ray casts along the jaw axis.
 
@@ -239,6 +302,7 @@ def find_contacts(
         open_width: opening of the jaws before closing, metres.
         pad_rays: rays per pad side (pad_rays² rays per finger).
         contact_tolerance: pad compliance, metres (see :func:`find_contacts_batch`).
+        normal_model: ``"patch"`` or ``"pad"`` (module docstring).
 
     Returns:
         :class:`Contacts` (row 0: the +y finger) or ``None`` when the jaws close on nothing of the target,
@@ -251,7 +315,7 @@ def find_contacts(
         raise GraspError(f"find_contacts: expected a world-frame pose, found frame {pose.frame!r}")
     return find_contacts_batch(
         client, body_id, pose.rotation[None], pose.position[None], open_width=open_width, pad_rays=pad_rays,
-        contact_tolerance=contact_tolerance,
+        contact_tolerance=contact_tolerance, normal_model=normal_model,
     )[0]
 
 

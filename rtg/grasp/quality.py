@@ -372,6 +372,7 @@ def evaluate_grasps(
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     pad_rays: int = 3,
+    normal_model: str = "patch",
 ) -> list[GraspQuality]:
     """Labels of many grasps on one body, all ray casts (nominal + perturbed, every grasp) in one batch.
 
@@ -386,7 +387,7 @@ def evaluate_grasps(
         positions: (N, 3) TCP positions, metres, world frame.
         rng: source of the perturbations.
         n_samples, mu_mean, mu_std, trans_std, rot_std, torque_scale, open_width, n_edges, soft_fingers,
-            torsion_radius, pad_rays: as :func:`evaluate_grasp`.
+            torsion_radius, pad_rays, normal_model: as :func:`evaluate_grasp`.
 
     Returns:
         N :class:`GraspQuality`, in input order.
@@ -418,7 +419,8 @@ def evaluate_grasps(
         rots[i, 1:] = dR @ R0[i][None]
         pos[i, 1:] = com + (P0[i] - com) @ dR.transpose(0, 2, 1) + dt
     contacts = find_contacts_batch(
-        client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), open_width=open_width, pad_rays=pad_rays
+        client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), open_width=open_width, pad_rays=pad_rays,
+        normal_model=normal_model,
     )
     kw = {"torque_scale": scale, "n_edges": n_edges, "soft_fingers": soft_fingers, "torsion_radius": torsion_radius}
     out = []
@@ -449,6 +451,7 @@ def evaluate_grasp(
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     pad_rays: int = 3,
+    normal_model: str = "patch",
 ) -> GraspQuality:
     """Nominal ε, force closure and robust ε of one grasp, with one batch of ray casts.
 
@@ -469,6 +472,7 @@ def evaluate_grasp(
             that 8 edges (atan(μ cos 22.5°)) accept.
         pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`); ray casts against
             convex meshes cost ≈ 20 µs each, so ``pad_rays=2`` halves the ray time.
+        normal_model: contact normals, ``"patch"`` (default) or ``"pad"`` (:mod:`rtg.grasp.contacts`).
 
     Returns:
         :class:`GraspQuality`.
@@ -479,6 +483,7 @@ def evaluate_grasp(
         client, body_id, pose.rotation[None], pose.position[None], rng, n_samples=n_samples, mu_mean=mu_mean,
         mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, torque_scale=torque_scale, open_width=open_width,
         n_edges=n_edges, soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays,
+        normal_model=normal_model,
     )[0]
 
 
@@ -499,6 +504,7 @@ def robust_ferrari_canny(
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     pad_rays: int = 3,
+    normal_model: str = "patch",
 ) -> float:
     """Robust Ferrari–Canny ε: mean ε over pose and friction perturbations (see :func:`evaluate_grasp`).
 
@@ -508,5 +514,5 @@ def robust_ferrari_canny(
     return evaluate_grasp(
         client, body_id, pose, rng, n_samples=n_samples, mu_mean=mu_mean, mu_std=mu_std, trans_std=trans_std,
         rot_std=rot_std, torque_scale=torque_scale, open_width=open_width, n_edges=n_edges,
-        soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays,
+        soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays, normal_model=normal_model,
     ).robust_ferrari_canny

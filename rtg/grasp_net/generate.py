@@ -121,6 +121,8 @@ class GenerateConfig:
             sampler, metres (Dex-Net: 0.005–0.05).
         robust_samples: perturbation samples of the robust ε.
         pad_rays: rays per finger-pad side for the contacts (pad_rays² per finger).
+        normal_model: contact normals, ``"patch"`` (default; the shipped dataset and model) or ``"pad"``
+            (a flat pad touching an edge or tip inside it pushes along its own normal; :mod:`rtg.grasp.contacts`).
         mu_mean, mu_std: friction distribution N(mu_mean, mu_std²) truncated to [0, 1].
         min_mask_pixels: images whose object mask is smaller are skipped (object out of view).
         image_width, image_height, fy: camera image size and focal length, pixels (as ``CameraConfig``).
@@ -141,6 +143,7 @@ class GenerateConfig:
     depth_offset: tuple[float, float] = (0.005, 0.05)
     robust_samples: int = 8
     pad_rays: int = 2
+    normal_model: str = "patch"
     mu_mean: float = 0.5
     mu_std: float = 0.1
     min_mask_pixels: int = 30
@@ -157,6 +160,8 @@ class GenerateConfig:
             v = getattr(self, name)
             if not _is_int(v) or v < 1:
                 raise ConfigError(f"GenerateConfig.{name}: expected an int >= 1, found {v!r}")
+        if self.normal_model not in ("patch", "pad"):
+            raise ConfigError(f"GenerateConfig.normal_model: expected 'patch' or 'pad', found {self.normal_model!r}")
         if not _is_int(self.seed) or self.seed < 0:
             raise ConfigError(f"GenerateConfig.seed: expected an int >= 0, found {self.seed!r}")
         if not (isinstance(self.random_fraction, int | float) and 0.0 <= self.random_fraction <= 1.0):
@@ -437,7 +442,8 @@ def grasp_poses(grasps: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray) -> t
 def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np.ndarray,
                  rng: np.random.Generator, *, n_samples: int = 8, mu_mean: float = 0.5, mu_std: float = 0.1,
                  trans_std: float = 0.0025, rot_std: float = math.radians(3.0), pad_rays: int = 2,
-                 n_edges: int = 4, open_width: float = PANDA_MAX_WIDTH) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 n_edges: int = 4, open_width: float = PANDA_MAX_WIDTH,
+                 normal_model: str = "patch") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal ε, force closure and robust ε of many grasps with one batch of ray casts.
 
     The dataset's view of :func:`rtg.grasp.quality.evaluate_grasps` (equal, grasp by grasp, to
@@ -449,7 +455,8 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
         rotations: (N, 3, 3) TCP-to-world rotations.
         positions: (N, 3) TCP positions, metres, world frame.
         rng: perturbation source.
-        n_samples, mu_mean, mu_std, trans_std, rot_std, pad_rays, n_edges, open_width: as ``evaluate_grasp``.
+        n_samples, mu_mean, mu_std, trans_std, rot_std, pad_rays, n_edges, open_width, normal_model: as
+            ``evaluate_grasp``.
 
     Returns:
         ``(ferrari_canny (N,) float64, force_closure (N,) bool, robust_ferrari_canny (N,) float64)``.
@@ -460,7 +467,7 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
         client, body_id, np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3),
         np.asarray(positions, dtype=np.float64).reshape(-1, 3), rng, n_samples=n_samples, mu_mean=mu_mean,
         mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, open_width=open_width, n_edges=n_edges,
-        pad_rays=pad_rays,
+        pad_rays=pad_rays, normal_model=normal_model,
     )
     fc0 = np.array([q.ferrari_canny for q in qs], dtype=np.float64)
     closure = np.array([q.force_closure for q in qs], dtype=bool)
@@ -580,7 +587,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                 robust = np.zeros(m)
                 fc[free], closure[free], robust[free] = label_grasps(
                     world.client, body, R[free], P[free], rng, n_samples=cfg.robust_samples, mu_mean=cfg.mu_mean,
-                    mu_std=cfg.mu_std, pad_rays=cfg.pad_rays,
+                    mu_std=cfg.mu_std, pad_rays=cfg.pad_rays, normal_model=cfg.normal_model,
                 )
                 timings["label"] += time.perf_counter() - t0
                 t0 = time.perf_counter()

@@ -122,6 +122,34 @@ def test_bench_config_metric() -> None:
         BenchConfig(metric="l2")
 
 
+def test_bench_config_normal_model() -> None:
+    assert BenchConfig().normal_model == "patch"
+    with pytest.raises(ConfigError, match="normal_model"):
+        BenchConfig(normal_model="mean")
+
+
+def test_pad_normals_widen_the_star_tip_optimum() -> None:
+    # Both pads straddle the tips of the star (first tip along +x: along the jaw axis, world y, the pads meet
+    # a tip and the valley opposite). A millimetre or two off the tip's centre line, the rays land on one
+    # face of the tip; with patch normals that grasp is worse than with the flat pad's normal, and the patch
+    # value varies with the offset while the pad value does not drop.
+    pytest.importorskip("pybullet")
+    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+
+    patch, pad = PrimitiveGraspProblem("star_prism", 2), PrimitiveGraspProblem("star_prism", 2, normal_model="pad")
+    try:
+        assert pad.normal_model == "pad" and patch.normal_model == "patch"
+        X = np.array([[x, 0.0] for x in (0.0015, 0.003, 0.0045, 0.006)])
+        y_patch, y_pad = patch(X), pad(X)
+        assert np.all(y_pad >= y_patch - 1e-12)
+        assert np.any(y_pad > y_patch + 0.1 * abs(y_pad).max())
+    finally:
+        patch.close()
+        pad.close()
+    with pytest.raises(ConfigError, match="normal_model"):
+        PrimitiveGraspProblem("star_prism", 2, normal_model="mean")
+
+
 def test_signed_problem_agrees_with_eps_where_positive() -> None:
     pytest.importorskip("pybullet")
     from rtg.bo_search.benchmark import PrimitiveGraspProblem

@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
+import pybullet
 import pytest
+from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from rtg.errors import GraspError, InputError
-from rtg.grasp.contacts import Contacts, find_contacts, find_contacts_batch, gripper_collides, pad_ray_offsets
+from rtg.grasp.contacts import (
+    NORMAL_MODELS,
+    Contacts,
+    find_contacts,
+    find_contacts_batch,
+    gripper_collides,
+    pad_ray_offsets,
+)
 from rtg.grasp.types import FINGER_LENGTH, FINGER_TIP_Z, GripperPose
 
 from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, TABLE_TOP, WIDE_C, Scene
@@ -159,3 +168,75 @@ def test_bad_arguments(scene: Scene) -> None:
         find_contacts(scene.client, 999, GripperPose(BOX_C, TOP_DOWN))
     with pytest.raises(InputError, match="open_width"):
         find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), open_width=0.2)
+    with pytest.raises(InputError, match="normal_model"):
+        find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), normal_model="mean")
+
+
+def _yawed_box(half: tuple[float, float, float], yaw_deg: float, position: tuple[float, float, float]):
+    """A fresh DIRECT client holding one box rotated about z (its own client: the shared scene stays as is)."""
+    client = BulletClient(connection_mode=pybullet.DIRECT)
+    q = Rotation.from_euler("z", yaw_deg, degrees=True).as_quat()
+    body = client.createMultiBody(0.1, client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half),
+                                  basePosition=position, baseOrientation=q.tolist())
+    return client, body
+
+
+def test_pad_model_takes_the_pad_normal_on_an_edge_inside_the_pad() -> None:
+    # A square prism turned 45° about z, 3 mm off the pad centre along the pad width: each pad meets a vertical
+    # edge between two of its rays. The rays land on one face (normal 45° from the jaw); a rigid flat pad
+    # pressing on an edge pushes along its own normal.
+    client, body = _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5))
+    try:
+        pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
+        patch = find_contacts(client, body, pose, normal_model="patch")
+        pad = find_contacts(client, body, pose, normal_model="pad")
+        assert patch is not None and pad is not None
+        y = pose.jaw_axis
+        np.testing.assert_allclose(np.abs(patch.normals @ y), np.cos(np.pi / 4), atol=1e-6)
+        np.testing.assert_allclose(pad.normals, [-y, y], atol=1e-12)
+        np.testing.assert_allclose(pad.points, patch.points, atol=1e-12)
+    finally:
+        client.disconnect()
+
+
+def test_pad_model_keeps_the_face_normal_where_the_rim_touches() -> None:
+    # A long box turned 10° about z: its faces are slanted across the whole pad, the pad's rim touches first,
+    # and both models give the face normal.
+    client, body = _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5))
+    try:
+        pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
+        patch = find_contacts(client, body, pose, normal_model="patch", contact_tolerance=0.0)
+        pad = find_contacts(client, body, pose, normal_model="pad", contact_tolerance=0.0)
+        assert patch is not None and pad is not None
+        face_y = Rotation.from_euler("z", 10.0, degrees=True).apply([0.0, 1.0, 0.0])
+        np.testing.assert_allclose(np.abs(pad.normals @ face_y), 1.0, atol=1e-6)
+        np.testing.assert_allclose(pad.normals, patch.normals, atol=1e-12)
+    finally:
+        client.disconnect()
+
+
+@pytest.mark.parametrize("dx, inside", [(0.005, True), (0.025, False)])
+def test_pad_model_on_a_sphere(scene: Scene, dx: float, inside: bool) -> None:
+    # The sphere's tangent point with the pad plane lies 5 mm from the pad centre (inside the 2 cm pad) or
+    # 25 mm (outside it: the pad's rim touches the sphere's side).
+    pose = GripperPose(np.add(SPHERE_C, (dx, 0.0, 0.0)), TOP_DOWN)
+    patch = find_contacts(scene.client, scene.sphere, pose, normal_model="patch")
+    pad = find_contacts(scene.client, scene.sphere, pose, normal_model="pad")
+    assert patch is not None and pad is not None
+    y = pose.jaw_axis
+    if inside:
+        np.testing.assert_allclose(pad.normals, [-y, y], atol=1e-12)
+    else:
+        np.testing.assert_allclose(pad.normals, patch.normals, atol=1e-12)
+        to_c = np.asarray(SPHERE_C) - pad.points
+        to_c /= np.linalg.norm(to_c, axis=1, keepdims=True)
+        assert np.all(np.sum(pad.normals * to_c, axis=1) > 0.99)
+
+
+def test_pad_model_with_one_ray_is_the_patch_model(scene: Scene) -> None:
+    pose = GripperPose(np.add(SPHERE_C, (0.004, 0.0, 0.002)), TOP_DOWN)
+    a = find_contacts(scene.client, scene.sphere, pose, pad_rays=1, normal_model="pad")
+    b = find_contacts(scene.client, scene.sphere, pose, pad_rays=1, normal_model="patch")
+    assert a is not None and b is not None
+    np.testing.assert_allclose(a.normals, b.normals, atol=0)
+    assert NORMAL_MODELS == ("patch", "pad")

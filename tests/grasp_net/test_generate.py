@@ -48,7 +48,8 @@ def reference(tmp_path_factory):
 @pytest.mark.parametrize(
     ("field", "value"),
     [("split", "nope"), ("num_objects", 0), ("poses_per_object", 0), ("grasps_per_image", 1.5),
-     ("random_fraction", 1.5), ("camera_distance", (0.8, 0.6)), ("depth_noise_std", -1.0), ("seed", -2)],
+     ("random_fraction", 1.5), ("camera_distance", (0.8, 0.6)), ("depth_noise_std", -1.0), ("seed", -2),
+     ("normal_model", "mean")],
 )
 def test_config_rejects_bad_fields(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -103,18 +104,19 @@ def test_grasp_poses_match_image_grasp_to_pose(shard_scene):
         np.testing.assert_allclose(P[i], ref.position, atol=1e-12)
 
 
-def test_label_grasps_equals_evaluate_grasp(shard_scene):
+@pytest.mark.parametrize("normal_model", ["patch", "pad"])
+def test_label_grasps_equals_evaluate_grasp(shard_scene, normal_model):
     world, info, cam = shard_scene
     depth, body = render_window(cam, world.client, object_window(cam, np.array(info.aabb_min), np.array(info.aabb_max)))
     mask = body == info.body_id
     g = sample_random_grasps(depth, mask, np.random.default_rng(1), 12, (0.005, 0.03))
     R, P = grasp_poses(g, cam.K, cam.T_world_cam)
     fc, closure, robust = label_grasps(world.client, info.body_id, R, P, np.random.default_rng(9), n_samples=5,
-                                       pad_rays=2)
+                                       pad_rays=2, normal_model=normal_model)
     rng = np.random.default_rng(9)
     for i in range(len(g)):
         q = evaluate_grasp(world.client, info.body_id, image_grasp_to_pose(g[i], cam.K, cam.T_world_cam), rng,
-                           n_samples=5, pad_rays=2)
+                           n_samples=5, pad_rays=2, n_edges=4, normal_model=normal_model)
         assert fc[i] == pytest.approx(q.ferrari_canny, abs=1e-9)
         assert bool(closure[i]) == q.force_closure
         assert robust[i] == pytest.approx(q.robust_ferrari_canny, abs=1e-9)
