@@ -60,6 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--failure-aware", action=argparse.BooleanOptionalAction, default=True,
                         help="EI weighted by P(success) from a label GP on misses/collisions (default on)")
     parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
+    parser.add_argument("--n-init", type=int, default=1,
+                        help="initial design of GP-UCB and EI (default 1: the paper's single random first trial)")
     parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
                         help="contact normals: 'patch' (default, the dataset's: the surface normal where the rays "
                              "land) or 'pad' (a flat pad touching an edge or tip inside it pushes along its own "
@@ -76,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
                       warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi,
-                      normal_model=args.normal_model)
+                      normal_model=args.normal_model, n_init=args.n_init)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")
     if args.resume and partial is None:

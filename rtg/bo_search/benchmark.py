@@ -264,7 +264,8 @@ class BenchConfig:
         grid_2d: grid points per axis for the 2-D optimum.
         grid_4d: grid shape (x, y, δ, θ) for the 4-D optimum.
         seed: base seed; run r of every method uses ``np.random.default_rng([seed, r])``.
-        n_init: initial design of the GP methods (the paper starts from one random trial).
+        n_init: initial design of the GP methods (default 1: the paper's protocol, "the initial trial is chosen
+            randomly around the object"; one scrambled-Sobol point).
         mu: friction coefficient.
         metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
         warp: output warping of the GP methods (``"rank"``: Gaussian copula, the tuned default for every
@@ -275,7 +276,10 @@ class BenchConfig:
         ei_xi: EI's exploration margin ξ in the benchmark (standardised, warped units). Tuned default 0.5
             (the class default 0.01 is kept for the pipeline). Tuning (8–12 seeds, glass/mug/sphere/cylinder,
             then the full table): ξ ∈ {0, 0.01, 0.1, 0.3, 0.5, 1}, n_init ∈ {1, 3, 6, 8, 10, 12, 16}, length-scale
-            bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won.
+            bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won. With 20 seeds n_init = 1 was better on
+            the 2-D table (seeds [0, r]) and on held-out seeds [1, r] (EI median trials to 20 / 10 / 5 %, n_init 1
+            vs 3: sphere 5 / 5.5 / 6 vs 7 / 7.5 / 12.5, glass 7 / 7.5 / 8 vs 26.5 / 26.5 / 26.5, cylinder
+            5 / 7.5 / 10.5 vs 7 / 12 / 20, mug 32.5 / 43 / 43 vs 58 / 59.5 / 59.5, cuboid equal), so 1 is the default.
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
         normal_model: contact-normal model of the problems, ``"patch"`` (default, the dataset's) or ``"pad"``
             (:mod:`rtg.grasp.contacts`).
@@ -289,7 +293,7 @@ class BenchConfig:
     grid_2d: int = 61
     grid_4d: tuple[int, int, int, int] = (25, 25, 4, 12)
     seed: int = 0
-    n_init: int = 3
+    n_init: int = 1
     mu: float = 0.5
     metric: str = "signed"
     warp: str = "rank"
