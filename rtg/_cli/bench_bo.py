@@ -19,7 +19,9 @@ JSON (``--json PATH``):
 
 Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
 GP on misses/collisions at the problem's floor) and ``--ei-xi 0.5``; ``--no-failure-aware --ei-xi 0.01``
-gives the earlier plain-EI benchmark. The star prism's paper figure (105 trials) needs ``--budget 120``.
+gives the earlier plain-EI benchmark. GP-UCB and EI start from ``--n-init 1`` random trial (the paper's protocol;
+``--n-init 3`` gives the tables before it became the default). The star prism's paper figure (105 trials) needs
+``--budget 120``.
 
 With ``--json PATH`` the finished parts (each object's grid optimum, each method's seeds) are kept in
 ``PATH.partial`` as they finish; ``--resume`` continues an interrupted run from it (same options, same
