@@ -313,8 +313,10 @@ class BenchConfig:
             raise ConfigError(f"BenchConfig.warp: expected one of {WARPS}, found {self.warp!r}")
         if self.metric not in METRICS:
             raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
-        if self.normal_model not in ("patch", "pad"):
-            raise ConfigError(f"BenchConfig.normal_model: expected 'patch' or 'pad', found {self.normal_model!r}")
+        from rtg.grasp.types import NORMAL_MODELS
+
+        if self.normal_model not in NORMAL_MODELS:
+            raise ConfigError(f"BenchConfig.normal_model: expected one of {NORMAL_MODELS}, found {self.normal_model!r}")
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")

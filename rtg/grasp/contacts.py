@@ -50,13 +50,12 @@ from rtg.grasp.types import (
     FINGER_THICKNESS,
     FINGER_TIP_Z,
     FINGER_WIDTH,
+    NORMAL_MODELS,
     PALM_SIZE,
     PANDA_MAX_WIDTH,
     GripperPose,
 )
 
-NORMAL_MODELS = ("patch", "pad")
-"""Contact-normal models of :func:`find_contacts_batch` (module docstring)."""
 _GRID_SLACK = 1e-6  # metres
 _FLAT_TANGENT = 1e-6  # |tangential part| of a unit hit normal below which the surface faces the pad squarely
 

@@ -26,6 +26,7 @@ from scipy.spatial.transform import Rotation
 from rtg.errors import InputError
 
 __all__ = [
+    "NORMAL_MODELS",
     "PANDA_MAX_WIDTH",
     "FINGER_WIDTH",
     "FINGER_PAD_DEPTH",
@@ -37,6 +38,11 @@ __all__ = [
     "GripperPose",
     "wrap_angle",
 ]
+
+NORMAL_MODELS: tuple[str, ...] = ("patch", "pad")
+"""Contact-normal models of the jaw contacts (:mod:`rtg.grasp.contacts`): ``"patch"`` (the surface normal where
+the pad's rays land) and ``"pad"`` (a flat pad touching an edge, tip or tangent point inside it pushes along its
+own normal)."""
 
 PANDA_MAX_WIDTH: float = 0.08
 """Maximum opening of the Panda parallel-jaw gripper, metres (two fingers of 0–0.04 m each)."""

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from rtg.errors import ConfigError, SimulationError
-from rtg.grasp.types import PANDA_MAX_WIDTH
+from rtg.grasp.types import NORMAL_MODELS, PANDA_MAX_WIDTH
 
 __all__ = [
     "GenerateConfig",
@@ -160,8 +160,10 @@ class GenerateConfig:
             v = getattr(self, name)
             if not _is_int(v) or v < 1:
                 raise ConfigError(f"GenerateConfig.{name}: expected an int >= 1, found {v!r}")
-        if self.normal_model not in ("patch", "pad"):
-            raise ConfigError(f"GenerateConfig.normal_model: expected 'patch' or 'pad', found {self.normal_model!r}")
+        if self.normal_model not in NORMAL_MODELS:
+            raise ConfigError(
+                f"GenerateConfig.normal_model: expected one of {NORMAL_MODELS}, found {self.normal_model!r}"
+            )
         if not _is_int(self.seed) or self.seed < 0:
             raise ConfigError(f"GenerateConfig.seed: expected an int >= 0, found {self.seed!r}")
         if not (isinstance(self.random_fraction, int | float) and 0.0 <= self.random_fraction <= 1.0):
