@@ -57,6 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed")
     parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
                         help="objective: signed Ferrari-Canny (default) or plain epsilon")
+    parser.add_argument("--uninformed", choices=("acquisition", "imse"), default="acquisition",
+                        help="GP-UCB and EI while every observation is equal (all misses): the plain acquisition "
+                             "(default) or the point that most reduces the integrated variance ('imse')")
     parser.add_argument("--warp", choices=("rank", "none"), default="rank",
                         help="output warping of the GP methods (default rank: Gaussian copula)")
     parser.add_argument("--failure-aware", action=argparse.BooleanOptionalAction, default=True,
@@ -79,7 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
-                      warp=args.warp, failure_aware=args.failure_aware, ei_xi=args.ei_xi,
+                      warp=args.warp, uninformed=args.uninformed, failure_aware=args.failure_aware,
+                      ei_xi=args.ei_xi,
                       normal_model=args.normal_model, n_init=args.n_init)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")

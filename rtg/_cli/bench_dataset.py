@@ -39,6 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--physics-grasps-per-image", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=3, help="timed rounds; the best of each counts (default 3)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+                        help="contact normals of the metric labels (default patch; see rtg dataset generate)")
     add_json_argument(parser)
 
 
@@ -47,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from rtg.grasp_net.generate_bench import DatasetBenchConfig, run_dataset_benchmark
 
     gen = GenerateConfig(split=args.split, num_objects=args.objects, poses_per_object=args.poses,
-                         cameras_per_pose=args.cameras, grasps_per_image=args.grasps_per_image, seed=args.seed)
+                         cameras_per_pose=args.cameras, grasps_per_image=args.grasps_per_image, seed=args.seed,
+                         normal_model=args.normal_model)
     cfg = DatasetBenchConfig(generate=gen, physics_objects=args.physics_objects,
                              physics_grasps_per_image=args.physics_grasps_per_image, repeats=args.repeats)
     emit(run_dataset_benchmark(cfg), args.json)

@@ -14,12 +14,14 @@ from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import (
     CEM,
     GPUCB,
+    UNINFORMED,
     WARPS,
     ExpectedImprovement,
     RandomSearch,
     Search,
     SearchResult,
     fit_gmm,
+    imse_points,
     initial_design,
     warp_outputs,
 )
@@ -42,6 +44,8 @@ __all__ = [
     "CEM",
     "fit_gmm",
     "initial_design",
+    "imse_points",
+    "UNINFORMED",
     "warp_outputs",
     "WARPS",
     "TestFunction",

@@ -53,7 +53,16 @@ from typing import Any, Protocol
 import numpy as np
 
 from rtg.bo_search.peers import PEERS
-from rtg.bo_search.search import CEM, GPUCB, WARPS, ExpectedImprovement, RandomSearch, Search, _single_thread_blas
+from rtg.bo_search.search import (
+    CEM,
+    GPUCB,
+    UNINFORMED,
+    WARPS,
+    ExpectedImprovement,
+    RandomSearch,
+    Search,
+    _single_thread_blas,
+)
 from rtg.errors import ConfigError, SearchError
 
 __all__ = [
@@ -270,6 +279,8 @@ class BenchConfig:
         metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
         warp: output warping of the GP methods (``"rank"``: Gaussian copula, the tuned default for every
             object; ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
+        uninformed: what GP-UCB and EI do while every finite observation is equal (all misses):
+            ``"acquisition"`` (default) or ``"imse"`` (fill the box), see :mod:`rtg.bo_search.search`.
         failure_aware: EI weighted by the probability of success (constrained EI, a label GP on
             ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.search.ExpectedImprovement`.
             Tuned default ``True`` (method-level, every object).
@@ -297,6 +308,7 @@ class BenchConfig:
     mu: float = 0.5
     metric: str = "signed"
     warp: str = "rank"
+    uninformed: str = "acquisition"
     failure_aware: bool = True
     ei_xi: float = 0.5
     method_kwargs: dict = field(default_factory=dict)
@@ -311,6 +323,8 @@ class BenchConfig:
                 raise ConfigError(f"BenchConfig.methods: expected names from {sorted(BENCH_METHODS)}, found {m!r}")
         if self.warp not in WARPS:
             raise ConfigError(f"BenchConfig.warp: expected one of {WARPS}, found {self.warp!r}")
+        if self.uninformed not in UNINFORMED:
+            raise ConfigError(f"BenchConfig.uninformed: expected one of {UNINFORMED}, found {self.uninformed!r}")
         if self.metric not in METRICS:
             raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
         from rtg.grasp.types import NORMAL_MODELS
@@ -332,6 +346,7 @@ def _make(method: str, problem: GraspQualityProblem, cfg: BenchConfig) -> Search
     if method in ("ucb", "ei"):
         kw["n_init"] = cfg.n_init
         kw["warp"] = cfg.warp
+        kw["uninformed"] = cfg.uninformed
     if method == "ei":
         kw["xi"] = cfg.ei_xi
     if method == "ei" and cfg.failure_aware and getattr(problem, "floor", None) is not None:

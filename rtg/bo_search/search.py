@@ -11,6 +11,15 @@ Every method shares :class:`Search`: validated bounds (d, 2), an evaluation ``bu
   refitted (warm-started L-BFGS-B, multi-start every ``refit_every`` rounds) before each round, the
   acquisition is maximised by DIRECT + L-BFGS-B (:mod:`rtg.bo_search.optimize`), and a batch of q > 1 is
   filled by the *kriging believer* heuristic (the GP is conditioned on its own mean at each chosen point).
+* While the finite observations carry no ranking (none, or all equal: e.g. every early grasp missed and
+  scored the same floor), the acquisition is degenerate — the posterior mean is flat and EI / UCB only follow
+  σ, which a stationary GP makes largest at the corners of the box (the "boundary over-exploration" of
+  Siivola et al. 2018). ``uninformed="acquisition"`` (default) keeps the plain acquisition (and a uniform
+  point while fewer than two observations are finite); ``"imse"`` picks the point that most reduces the
+  integrated posterior variance over the box (:func:`imse_points`, the ALC / IMSE design of Cohn 1996,
+  Sacks et al. 1989). On the grasp benchmark the corners are not wasted: they are misses that teach the
+  failure-aware EI where the object is not, and ``"imse"`` was worse over 100 seeds (EI median trials to
+  10 % of the optimum, patch normals: glass 18.5 vs 6, cylinder 9 vs 6.5; BENCHMARKS.md).
 * :class:`ExpectedImprovement` with ``failure_below`` is constrained EI: EI × P(success) from a second GP on
   the success/failure labels (misses and collisions of a grasp score a known floor).
 """
@@ -33,11 +42,12 @@ from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.errors import ConfigError, SearchError
 
 __all__ = ["SearchResult", "Search", "GPUCB", "ExpectedImprovement", "RandomSearch", "CEM", "fit_gmm",
-           "initial_design", "warp_outputs", "WARPS"]
+           "initial_design", "imse_points", "warp_outputs", "WARPS", "UNINFORMED"]
 
 Objective = Callable[[np.ndarray], np.ndarray]
 
 WARPS = ("none", "rank")
+UNINFORMED = ("imse", "acquisition")
 
 
 def warp_outputs(y: np.ndarray, kind: str) -> np.ndarray:
@@ -140,6 +150,56 @@ def initial_design(n: int, d: int, rng: np.random.Generator, kind: str = "sobol"
     if kind == "random":
         return np.random.default_rng(seed).uniform(size=(n, d))
     raise ConfigError(f"init: expected 'sobol', 'lhs' or 'random', found {kind!r}")
+
+
+def imse_points(q: int, done: np.ndarray, rng: np.random.Generator, *, periods: np.ndarray | None = None,
+                lengthscale: float = 0.3, noise: float = 1e-6, n_ref: int = 1024,
+                kernel: str = "matern52") -> np.ndarray:
+    """q points of the unit cube that most reduce the integrated posterior variance (greedy IMSE / ALC design).
+
+    A GP prior with fixed hyperparameters (unit signal variance, isotropic ``lengthscale`` in unit-cube units,
+    relative ``noise``) is conditioned on the points already evaluated (their values do not enter a posterior
+    variance). Each new point maximises ``Σ_r cov(r, c)² / (var(c) + noise)`` — the drop of the posterior
+    variance summed over a scrambled-Sobol reference set r of ``n_ref`` points, which is also the candidate
+    set c — and is then added to the conditioning set. Unlike maximum variance, which a stationary kernel puts
+    in the corners, the criterion favours points whose neighbourhood lies inside the box.
+
+    Args:
+        q: number of points (≥ 1).
+        done: (n, d) unit-cube points already evaluated (n may be 0).
+        rng: generator (seeds the reference set).
+        periods: (d,) periods in unit-cube units (NaN = not periodic), or None.
+        lengthscale: prior length scale (unit-cube units).
+        noise: noise variance relative to the signal variance.
+        n_ref: reference / candidate points (rounded up to a power of two).
+        kernel: ``"matern52"`` or ``"rbf"``.
+
+    Returns:
+        (q, d) float64 in [0, 1]^d.
+    """
+    done = np.atleast_2d(np.asarray(done, dtype=np.float64))
+    d = done.shape[1]
+    if q < 1 or not lengthscale > 0 or not noise > 0 or n_ref < 2:
+        raise ConfigError(f"imse_points: q >= 1, lengthscale > 0, noise > 0, n_ref >= 2 expected, found {q}, "
+                          f"{lengthscale}, {noise}, {n_ref}")
+    gp = GaussianProcess(np.array([[0.0, 1.0]] * d), periodic=periods, config=GPConfig(kernel=kernel))
+    ls = np.full(d, float(lengthscale))
+    R = qmc.Sobol(d, scramble=True, seed=int(rng.integers(2**63 - 1))).random_base2(math.ceil(math.log2(n_ref)))
+    P = done
+    out = []
+    for _ in range(q):
+        C = gp._kernel_unit(R, R, ls, 1.0)  # prior covariance (m, m) between reference points
+        if P.shape[0]:
+            Kp = gp._kernel_unit(P, P, ls, 1.0) + noise * np.eye(P.shape[0])
+            Krp = gp._kernel_unit(R, P, ls, 1.0)
+            L = np.linalg.cholesky(Kp + 1e-10 * np.eye(P.shape[0]))
+            V = np.linalg.solve(L, Krp.T)  # (n, m)
+            C = C - V.T @ V
+        score = np.sum(C * C, axis=0) / (np.diag(C) + noise)
+        u = R[int(np.argmax(score))]
+        out.append(u)
+        P = np.vstack([P, u])
+    return np.array(out)
 
 
 class Search:
@@ -283,11 +343,14 @@ class _GPSearch(Search):
     def __init__(self, bounds: object, budget: int = 50, *, n_init: int | None = None, batch_size: int = 1,
                  periodic: object = None, init: str = "sobol", gp_config: GPConfig | None = None,
                  inner: InnerConfig | None = None, refit_every: int = 5, n_candidates: int = 3,
-                 warp: str = "none") -> None:
+                 warp: str = "none", uninformed: str = "acquisition") -> None:
         super().__init__(bounds, budget, n_init=n_init, batch_size=batch_size, periodic=periodic, init=init)
         if warp not in WARPS:
             raise ConfigError(f"warp: expected one of {WARPS}, found {warp!r}")
+        if uninformed not in UNINFORMED:
+            raise ConfigError(f"uninformed: expected one of {UNINFORMED}, found {uninformed!r}")
         self.warp = warp
+        self.uninformed = uninformed
         self.gp_config = gp_config or GPConfig()
         self.inner = inner or InnerConfig()
         if refit_every < 1 or n_candidates < 0:
@@ -307,6 +370,11 @@ class _GPSearch(Search):
 
     def _propose(self, q: int, U: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         ok = np.isfinite(y)
+        if self.uninformed == "imse" and (not ok.any() or np.ptp(y[ok]) == 0.0):
+            # no ranking information yet: fill the box (every evaluated point counts, NaN ones included)
+            prior = self.gp_config.lengthscale_prior
+            ls = float(np.exp(prior[0])) if prior is not None else 0.3
+            return imse_points(q, U, rng, periods=self._unit_periods, lengthscale=ls, kernel=self.gp_config.kernel)
         if ok.sum() < 2:
             return rng.uniform(size=(q, self.d))
         Uf, yf = U[ok], warp_outputs(y[ok], self.warp)
@@ -336,7 +404,8 @@ class GPUCB(_GPSearch):
             (t = number of the evaluation being chosen; ``beta_scale`` = 0.2, δ = 0.1).
         beta_scale: multiplier of the Srinivas schedule.
         Other arguments: see :class:`Search` and ``_GPSearch`` (gp_config, inner, refit_every, n_candidates,
-            warp: output warping before the fit, :func:`warp_outputs`).
+            warp: output warping before the fit, :func:`warp_outputs`; uninformed: ``"imse"`` | ``"acquisition"``,
+            the rule while the finite observations are all equal or absent (module docstring)).
     """
 
     name = "ucb"

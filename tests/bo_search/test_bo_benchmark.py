@@ -249,3 +249,18 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path) -> None:
     with pytest.raises(ConfigError, match="another configuration"):
         run_benchmark(BenchConfig(objects=("sphere",), methods=("random",), repeats=2, budget=10, grid_2d=21),
                       progress=False, problem_factory=_NanFirst, checkpoint=ck)
+
+
+def test_bench_config_uninformed_reaches_the_searches() -> None:
+    from rtg.bo_search.benchmark import _make
+
+    class _Problem:
+        bounds = np.array([[0.0, 1.0], [0.0, 1.0]])
+        periodic: dict = {}
+        floor = -1.0
+
+    assert BenchConfig().uninformed == "acquisition"
+    cfg = BenchConfig(uninformed="imse")
+    assert _make("ei", _Problem(), cfg).uninformed == "imse" and _make("ucb", _Problem(), cfg).uninformed == "imse"
+    with pytest.raises(ConfigError, match="uninformed"):
+        BenchConfig(uninformed="corners")

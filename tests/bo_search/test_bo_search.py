@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rtg.bo_search import BRANIN, CEM, GPUCB, HARTMANN3, ExpectedImprovement, RandomSearch, fit_gmm, initial_design
-from rtg.errors import SearchError
+from rtg.errors import ConfigError, SearchError
 
 SEEDS = range(3)
 
@@ -224,3 +224,42 @@ def test_failure_below_validated_and_off_by_default() -> None:
     s = ExpectedImprovement(BRANIN.bounds, 10)
     s.maximize(BRANIN.f, np.random.default_rng(0))
     assert s.failure_below is None and s.success_probability(np.zeros((1, 2))) is None
+
+
+def test_imse_points_fill_the_box_not_its_corners() -> None:
+    from rtg.bo_search import imse_points
+
+    rng = np.random.default_rng(0)
+    first = imse_points(1, np.zeros((0, 2)), rng)[0]
+    # with nothing observed, the point that most reduces the integrated variance is the centre (by symmetry)
+    assert np.all(np.abs(first - 0.5) < 0.05)
+    done = np.array([[0.5, 0.5]])
+    pts = imse_points(4, done, np.random.default_rng(1))
+    assert pts.shape == (4, 2) and np.all((pts >= 0) & (pts <= 1))
+    # away from the observed point and from every corner: the neighbourhood of each point lies in the box
+    assert np.all(np.linalg.norm(pts - 0.5, axis=1) > 0.15)
+    corners = np.array([[0, 0], [0, 1], [1, 0], [1, 1]], dtype=float)
+    assert np.min(np.linalg.norm(pts[:, None] - corners[None], axis=2)) > 0.15
+    # same rng, same points; the values of the observations do not enter
+    np.testing.assert_array_equal(pts, imse_points(4, done, np.random.default_rng(1)))
+    with pytest.raises(ConfigError, match="imse_points"):
+        imse_points(0, done, rng)
+
+
+@pytest.mark.parametrize("cls", [GPUCB, ExpectedImprovement])
+def test_flat_observations_fill_the_box_instead_of_the_corners(cls) -> None:
+    """Every early grasp misses (one floor value): max-σ acquisitions go to the corners, IMSE does not."""
+    flat = lambda X: np.full(X.shape[0], -1.0)  # noqa: E731
+    bounds = [[0.0, 1.0], [0.0, 1.0]]
+    corners = np.array([[0, 0], [0, 1], [1, 0], [1, 1]], dtype=float)
+
+    def corner_dist(r):
+        return np.min(np.linalg.norm(r.X[1:, None] - corners[None], axis=2), axis=1)
+
+    assert cls(bounds, budget=5).uninformed == "acquisition"  # the default (measured better on the benchmark)
+    new = cls(bounds, budget=5, n_init=1, uninformed="imse").maximize(flat, 0)
+    old = cls(bounds, budget=5, n_init=1).maximize(flat, 0)
+    assert np.all(corner_dist(new) > 0.1)
+    assert np.sum(corner_dist(old) < 0.05) >= 2  # the plain acquisition's boundary over-exploration
+    with pytest.raises(ConfigError, match="uninformed"):
+        cls(bounds, budget=5, uninformed="corners")
