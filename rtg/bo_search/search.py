@@ -17,9 +17,10 @@ Every method shares :class:`Search`: validated bounds (d, 2), an evaluation ``bu
   Siivola et al. 2018). ``uninformed="acquisition"`` (default) keeps the plain acquisition (and a uniform
   point while fewer than two observations are finite); ``"imse"`` picks the point that most reduces the
   integrated posterior variance over the box (:func:`imse_points`, the ALC / IMSE design of Cohn 1996,
-  Sacks et al. 1989). On the grasp benchmark the corners are not wasted: they are misses that teach the
-  failure-aware EI where the object is not, and ``"imse"`` was worse over 100 seeds (EI median trials to
-  10 % of the optimum, patch normals: glass 18.5 vs 6, cylinder 9 vs 6.5; BENCHMARKS.md).
+  Sacks et al. 1989). On the grasp benchmark (100 seeds, BENCHMARKS.md) ``"imse"`` reached the sphere's
+  20 % level in 4.5 trials against 5, but needed 18.5 trials against 6 to the glass's 10 % and missed the
+  mug: the acquisition's corner trials are misses too, but once the corners are taken the most uncertain
+  point left is the centre of the box, where those objects' good grasps lie.
 * :class:`ExpectedImprovement` with ``failure_below`` is constrained EI: EI × P(success) from a second GP on
   the success/failure labels (misses and collisions of a grasp score a known floor).
 """
@@ -47,7 +48,7 @@ __all__ = ["SearchResult", "Search", "GPUCB", "ExpectedImprovement", "RandomSear
 Objective = Callable[[np.ndarray], np.ndarray]
 
 WARPS = ("none", "rank")
-UNINFORMED = ("imse", "acquisition")
+UNINFORMED = ("acquisition", "imse")
 
 
 def warp_outputs(y: np.ndarray, kind: str) -> np.ndarray:
