@@ -186,10 +186,11 @@ def imse_points(q: int, done: np.ndarray, rng: np.random.Generator, *, periods: 
     gp = GaussianProcess(np.array([[0.0, 1.0]] * d), periodic=periods, config=GPConfig(kernel=kernel))
     ls = np.full(d, float(lengthscale))
     R = qmc.Sobol(d, scramble=True, seed=int(rng.integers(2**63 - 1))).random_base2(math.ceil(math.log2(n_ref)))
+    C0 = gp._kernel_unit(R, R, ls, 1.0)  # prior covariance (m, m) between reference points
     P = done
     out = []
     for _ in range(q):
-        C = gp._kernel_unit(R, R, ls, 1.0)  # prior covariance (m, m) between reference points
+        C = C0
         if P.shape[0]:
             Kp = gp._kernel_unit(P, P, ls, 1.0) + noise * np.eye(P.shape[0])
             Krp = gp._kernel_unit(R, P, ls, 1.0)
