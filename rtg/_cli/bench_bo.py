@@ -35,7 +35,9 @@ import time
 from pathlib import Path
 
 from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
+from rtg.bo_search.search import UNINFORMED
 from rtg.errors import ConfigError
+from rtg.grasp.types import NORMAL_MODELS
 
 __all__ = ["add_arguments", "run"]
 
@@ -57,7 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed")
     parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
                         help="objective: signed Ferrari-Canny (default) or plain epsilon")
-    parser.add_argument("--uninformed", choices=("acquisition", "imse"), default="acquisition",
+    parser.add_argument("--uninformed", choices=UNINFORMED, default="acquisition",
                         help="GP-UCB and EI while every observation is equal (all misses): the plain acquisition "
                              "(default) or the point that most reduces the integrated variance ('imse')")
     parser.add_argument("--warp", choices=("rank", "none"), default="rank",
@@ -67,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
     parser.add_argument("--n-init", type=int, default=1,
                         help="initial design of GP-UCB and EI (default 1: the paper's single random first trial)")
-    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
                         help="contact normals: 'patch' (default, the dataset's: the surface normal where the rays "
                              "land) or 'pad' (a flat pad touching an edge or tip inside it pushes along its own "
                              "normal)")
