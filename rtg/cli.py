@@ -47,6 +47,7 @@ COMMANDS: tuple[Command, ...] = (
     Command(("bench", "sim"), "benchmark the simulator: render ms/frame, steps/s, reset time", "bench_sim", "foundation"),
     Command(("bench", "detect"), "benchmark object discovery on seeded scenes", "bench_detect", "object discovery"),
     Command(("bench", "bo"), "the seed paper's grasp-search benchmark (trials to 20/10/5 %)", "bench_bo", "Bayesian grasp search"),
+    Command(("bench", "bo-physics"), "the grasp-search benchmark's quality against the hand's close-and-lift", "bench_bo_physics", "Bayesian grasp search"),
     Command(("bench", "trajectory"), "compare trajectory generators and optimisers", "bench_trajectory", "reaching motion"),
     Command(("bench", "net"), "GQ-CNN speed against the machine's conv FLOP/s limit", "bench_net", "grasp-quality network"),
     Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset", "dataset"),

@@ -14,7 +14,8 @@ JSON (``--json PATH``):
   otherwise, misses/collisions at a floor below every signed value) or ``eps`` (0 without force closure).
   Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
   metrics, since the signed value is ε wherever it is positive), so only force-closure grasps count;
-* ``config.normal_model``: the contact-normal model (``--normal-model patch|pad``, :mod:`rtg.grasp.contacts`);
+* ``config.normal_model``: the contact-normal model (``--normal-model crease|patch|pad``, default ``crease``,
+  :mod:`rtg.grasp.contacts`);
 * ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
 
 Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
@@ -69,10 +70,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
     parser.add_argument("--n-init", type=int, default=1,
                         help="initial design of GP-UCB and EI (default 1: the paper's single random first trial)")
-    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
-                        help="contact normals: 'patch' (default, the dataset's: the surface normal where the rays "
-                             "land) or 'pad' (a flat pad touching an edge or tip inside it pushes along its own "
-                             "normal)")
+    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="crease",
+                        help="contact normals: 'crease' (default: the dataset's 'patch' model, except that a pad "
+                             "pressing on an edge or tip pushes along its own normal), 'patch' (the dataset's: the "
+                             "surface normal where the rays land) or 'pad' (the pad's normal at tangent points "
+                             "too)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")

@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
+from rtg.grasp.types import NORMAL_MODELS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--physics-grasps-per-image", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=3, help="timed rounds; the best of each counts (default 3)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
                         help="contact normals of the metric labels (default patch; see rtg dataset generate)")
     add_json_argument(parser)
 

@@ -15,6 +15,7 @@ import argparse
 import math
 
 from rtg._cli._common import add_json_argument, emit
+from rtg.grasp.types import NORMAL_MODELS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="share of uniformly random grasps in the mask (rest antipodal; default 0.25)")
     parser.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std, metres (default 0)")
     parser.add_argument("--physics", action="store_true", help="also compute grasp_success with a floating Panda hand")
-    parser.add_argument("--normal-model", choices=("patch", "pad"), default="patch",
+    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
                         help="contact normals for the labels: 'patch' (default, the shipped dataset's) or 'pad' "
                              "(a flat pad touching an edge or tip inside it pushes along its own normal)")
     parser.add_argument("--workers", type=int, default=1)

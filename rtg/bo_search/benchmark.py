@@ -18,9 +18,14 @@ object's characteristic length):
 * ``metric="eps"``: :func:`rtg.grasp.quality.ferrari_canny`, 0 without force closure, misses and collisions
   0 (the plateau of the first version).
 
-* Contact normals: ``normal_model="patch"`` (default, the dataset's model: the object's surface normal where
-  the pad's rays land) or ``"pad"`` (a rigid flat pad touching an edge, tip or tangent point inside the pad
-  pushes along its own normal); see :mod:`rtg.grasp.contacts`.
+* Contact normals: ``normal_model="crease"`` (default): the dataset's ``"patch"`` model (the object's surface
+  normal where the pad's rays land) except where a pad presses on an edge or a tip, where it pushes along its
+  own normal; ``"patch"`` (the dataset's labels) or ``"pad"`` (the pad's normal also at tangent points of
+  smooth surfaces); see :mod:`rtg.grasp.contacts`. On the sphere, glass, cylinder and cuboid ``"crease"`` and
+  ``"patch"`` give the same values; they differ at the star's tips and the mug's handle, where two or three
+  rays per pad sample a tip's faces at random, and where the hand's close-and-lift sides with ``"crease"``
+  (:mod:`rtg.bo_search.physics_check`, ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
+  objects it is the more precise of the two (BENCHMARKS.md), and a planner acts on its top-rated grasps.
 
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
   object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
@@ -119,11 +124,12 @@ class PrimitiveGraspProblem:
             wrench-space distance to force closure otherwise); ``"eps"`` — :func:`rtg.grasp.quality.ferrari_canny`
             (0 without force closure). Misses and colliding grasps score :attr:`floor`.
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
-        normal_model: contact-normal model, ``"patch"`` or ``"pad"`` (:data:`rtg.grasp.contacts.NORMAL_MODELS`).
+        normal_model: contact-normal model, ``"crease"`` (default), ``"patch"`` or ``"pad"``
+            (:data:`rtg.grasp.contacts.NORMAL_MODELS`).
     """
 
     def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None,
-                 normal_model: str = "patch") -> None:
+                 normal_model: str = "crease") -> None:
         if metric not in METRICS:
             raise ConfigError(f"metric: expected one of {METRICS}, found {metric!r}")
         if name not in PRIMITIVES:
@@ -292,8 +298,8 @@ class BenchConfig:
             vs 3: sphere 5 / 5.5 / 6 vs 7 / 7.5 / 12.5, glass 7 / 7.5 / 8 vs 26.5 / 26.5 / 26.5, cylinder
             5 / 7.5 / 10.5 vs 7 / 12 / 20, mug 32.5 / 43 / 43 vs 58 / 59.5 / 59.5, cuboid equal), so 1 is the default.
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
-        normal_model: contact-normal model of the problems, ``"patch"`` (default, the dataset's) or ``"pad"``
-            (:mod:`rtg.grasp.contacts`).
+        normal_model: contact-normal model of the problems, ``"crease"`` (default), ``"patch"`` (the
+            dataset's) or ``"pad"`` (:mod:`rtg.grasp.contacts`, module docstring).
     """
 
     objects: tuple[str, ...] = PRIMITIVES
@@ -312,7 +318,7 @@ class BenchConfig:
     failure_aware: bool = True
     ei_xi: float = 0.5
     method_kwargs: dict = field(default_factory=dict)
-    normal_model: str = "patch"
+    normal_model: str = "crease"
 
     def __post_init__(self) -> None:
         for o in self.objects:

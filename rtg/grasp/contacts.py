@@ -12,7 +12,7 @@ the contact normal is the hit normal flipped to point into the object. Rays that
 ``contact_tolerance`` (2 mm, pad compliance) of that first touch form the contact patch, whose centroid and
 mean normal are the contact (a flat face seen by the whole pad gives the pad centre).
 
-The contact normal has two models (``normal_model``):
+The contact normal has three models (``normal_model``):
 
 * ``"patch"`` (default; Dex-Net's line-of-action model): the patch's mean hit normal, the object's surface
   normal where the rays land.
@@ -25,6 +25,16 @@ The contact normal has two models (``normal_model``):
   and the normal is the patch normal as above (also with ``pad_rays=1``, which cannot tell the two apart).
   With ray sampling, ``"patch"`` makes an edge or tip of the object report one of its faces' normals,
   whichever a ray happens to hit; ``"pad"`` does not.
+* ``"crease"`` (the patch model, with the pad's normal at edges and tips): the pad's normal where ``"pad"``
+  takes it AND the face under the first-touch ray leans away from the pad by more than :data:`CREASE_ANGLE`
+  (30°); the patch normal everywhere else. A surface whose highest point lies inside the pad, but whose face
+  there leans that far, is not smooth at the rays' spacing: the pad presses on an edge or a tip. A compliant
+  pad pressed onto a wedge pushes along its own normal whatever the wedge's angles (the two faces' pressure
+  forces have equal and opposite tangential parts), which the patch's mean over two or three rays, weighted by
+  projected rather than surface area, does not reproduce. Where the first-touch face is within 30° of the pad
+  (flat faces, and smooth surfaces that curve gently at the rays' spacing) ``"crease"`` is exactly
+  ``"patch"``. The search benchmark's default (:mod:`rtg.bo_search.benchmark`); checked against the physics in
+  ``BENCHMARKS.md``.
 
 The grasp misses (``None``) when either finger's rays hit nothing on the target, or when a finger starts inside
 the target (Bullet then reports hits at fraction 0). Rays whose first hit is another body count as no hit for that ray.
@@ -57,9 +67,20 @@ from rtg.grasp.types import (
 )
 
 _GRID_SLACK = 1e-6  # metres
+#: Degrees: the ``"crease"`` model takes the pad's normal only where the touched face leans away from the pad by more.
+CREASE_ANGLE = 30.0
+_COS_CREASE = float(np.cos(np.deg2rad(CREASE_ANGLE)))
 _FLAT_TANGENT = 1e-6  # |tangential part| of a unit hit normal below which the surface faces the pad squarely
 
-__all__ = ["NORMAL_MODELS", "Contacts", "find_contacts", "find_contacts_batch", "gripper_collides", "pad_ray_offsets"]
+__all__ = [
+    "CREASE_ANGLE",
+    "NORMAL_MODELS",
+    "Contacts",
+    "find_contacts",
+    "find_contacts_batch",
+    "gripper_collides",
+    "pad_ray_offsets",
+]
 
 # PyBullet refuses more than 16384 rays per rayTestBatch call (and returned one result short at exactly
 # 16384 in our tests); stay well below.
@@ -172,7 +193,7 @@ def find_contacts_batch(
         pad_rays: rays per pad side (pad_rays² rays per finger).
         contact_tolerance: pad compliance, metres: rays that touch within this distance of a finger's
             first touch form its contact patch (contact = patch centroid, normal = mean patch normal).
-        normal_model: ``"patch"`` or ``"pad"`` (:data:`NORMAL_MODELS`, module docstring).
+        normal_model: ``"patch"``, ``"pad"`` or ``"crease"`` (:data:`NORMAL_MODELS`, module docstring).
 
     Returns:
         S entries, :class:`Contacts` or ``None`` for a miss (see the module docstring).
@@ -233,8 +254,8 @@ def find_contacts_batch(
     weight = patch / np.maximum(patch.sum(axis=2, keepdims=True), 1)
     pts_all = np.einsum("sfk,sfki->sfi", weight, hit_pos)
     nrm_all = -np.einsum("sfk,sfki->sfi", weight, hit_nrm)
-    if normal_model == "pad":
-        nrm_all = _pad_normals(R, off, frac_t, hit_nrm, nrm_all)
+    if normal_model in ("pad", "crease"):
+        nrm_all = _pad_normals(R, off, frac_t, hit_nrm, nrm_all, crease_only=normal_model == "crease")
     nrm_len = np.linalg.norm(nrm_all, axis=2)
     valid &= np.all(nrm_len > 1e-6, axis=1)
     out: list[Contacts | None] = []
@@ -247,8 +268,8 @@ def find_contacts_batch(
 
 
 def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np.ndarray,
-                 patch_normals: np.ndarray) -> np.ndarray:
-    """Contact normals of the ``"pad"`` model (module docstring), (S, 2, 3), pointing into the object.
+                 patch_normals: np.ndarray, *, crease_only: bool = False) -> np.ndarray:
+    """Contact normals of the ``"pad"`` (or, with ``crease_only``, ``"crease"``) model, (S, 2, 3), into the object.
 
     A finger touches inside its pad when the surface, climbing from the first-touch ray along
     u = −(tangential part of the hit normal), stays over the sampled pad: the point half a ray spacing
@@ -262,6 +283,8 @@ def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np
         frac_t: (S, 2, k) hit fractions along each ray, ``inf`` where the ray misses the target.
         hit_nrm: (S, 2, k, 3) world hit normals (pointing out of the object).
         patch_normals: (S, 2, 3) the ``"patch"`` model's normals (kept where the pad's rim touches).
+        crease_only: the ``"crease"`` model: the pad's normal only where, besides, the first-touch ray's face
+            leans away from the pad by more than :data:`CREASE_ANGLE`.
     """
     if off.shape[0] < 2:
         return patch_normals
@@ -279,6 +302,9 @@ def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np
     inside = np.all((uphill >= lo - _GRID_SLACK) & (uphill <= hi + _GRID_SLACK), axis=2) | (up_len < _FLAT_TANGENT)
     jaw = R[:, :, 1]  # finger 0 (at +y) pushes along −y into the object, finger 1 along +y
     pad = np.stack([-jaw, jaw], axis=1)  # (S, 2, 3)
+    if crease_only:
+        # the touched face leans away from the pad by more than CREASE_ANGLE: an edge or tip, not a smooth top
+        inside &= np.einsum("sfi,sfi->sf", -n_first, pad) < _COS_CREASE
     return np.where(inside[..., None], pad, patch_normals)
 
 
@@ -301,7 +327,7 @@ def find_contacts(
         open_width: opening of the jaws before closing, metres.
         pad_rays: rays per pad side (pad_rays² rays per finger).
         contact_tolerance: pad compliance, metres (see :func:`find_contacts_batch`).
-        normal_model: ``"patch"`` or ``"pad"`` (module docstring).
+        normal_model: ``"patch"``, ``"pad"`` or ``"crease"`` (module docstring).
 
     Returns:
         :class:`Contacts` (row 0: the +y finger) or ``None`` when the jaws close on nothing of the target,

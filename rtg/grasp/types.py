@@ -39,10 +39,10 @@ __all__ = [
     "wrap_angle",
 ]
 
-NORMAL_MODELS: tuple[str, ...] = ("patch", "pad")
+NORMAL_MODELS: tuple[str, ...] = ("patch", "pad", "crease")
 """Contact-normal models of the jaw contacts (:mod:`rtg.grasp.contacts`): ``"patch"`` (the surface normal where
-the pad's rays land) and ``"pad"`` (a flat pad touching an edge, tip or tangent point inside it pushes along its
-own normal)."""
+the pad's rays land), ``"pad"`` (a flat pad touching an edge, tip or tangent point inside it pushes along its
+own normal) and ``"crease"`` (``"pad"`` at edges and tips only, ``"patch"`` on smooth and flat surfaces)."""
 
 PANDA_MAX_WIDTH: float = 0.08
 """Maximum opening of the Panda parallel-jaw gripper, metres (two fingers of 0–0.04 m each)."""

@@ -123,7 +123,7 @@ def test_bench_config_metric() -> None:
 
 
 def test_bench_config_normal_model() -> None:
-    assert BenchConfig().normal_model == "patch"
+    assert BenchConfig().normal_model == "crease"
     with pytest.raises(ConfigError, match="normal_model"):
         BenchConfig(normal_model="mean")
 
@@ -136,18 +136,39 @@ def test_pad_normals_widen_the_star_tip_optimum() -> None:
     pytest.importorskip("pybullet")
     from rtg.bo_search.benchmark import PrimitiveGraspProblem
 
-    patch, pad = PrimitiveGraspProblem("star_prism", 2), PrimitiveGraspProblem("star_prism", 2, normal_model="pad")
+    patch, pad, crease = (PrimitiveGraspProblem("star_prism", 2, normal_model=m) for m in ("patch", "pad", "crease"))
     try:
-        assert pad.normal_model == "pad" and patch.normal_model == "patch"
+        assert pad.normal_model == "pad" and patch.normal_model == "patch" and crease.normal_model == "crease"
         X = np.array([[x, 0.0] for x in (0.0015, 0.003, 0.0045, 0.006)])
-        y_patch, y_pad = patch(X), pad(X)
+        y_patch, y_pad, y_crease = patch(X), pad(X), crease(X)
         assert np.all(y_pad >= y_patch - 1e-12)
         assert np.any(y_pad > y_patch + 0.1 * abs(y_pad).max())
+        np.testing.assert_array_equal(y_crease, y_pad)  # tips: the faces lean more than CREASE_ANGLE
     finally:
         patch.close()
         pad.close()
+        crease.close()
     with pytest.raises(ConfigError, match="normal_model"):
         PrimitiveGraspProblem("star_prism", 2, normal_model="mean")
+
+
+@pytest.mark.parametrize("name", ["sphere", "cylinder"])
+def test_crease_normals_equal_patch_normals_on_smooth_primitives(name: str) -> None:
+    # Over a 15 × 15 grid of the 2-D box: the first-touch faces of the sphere and the cylinder never lean more
+    # than CREASE_ANGLE from the pads, so "crease" is "patch" value for value (and "pad" is not).
+    pytest.importorskip("pybullet")
+    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+
+    probs = [PrimitiveGraspProblem(name, 2, normal_model=m) for m in ("patch", "pad", "crease")]
+    try:
+        b = probs[0].bounds
+        g = np.stack(np.meshgrid(np.linspace(*b[0], 15), np.linspace(*b[1], 15), indexing="ij"), -1).reshape(-1, 2)
+        y_patch, y_pad, y_crease = (p(g) for p in probs)
+        np.testing.assert_array_equal(y_crease, y_patch)
+        assert np.max(np.abs(y_pad - y_patch)) > 1e-3
+    finally:
+        for p in probs:
+            p.close()
 
 
 def test_signed_problem_agrees_with_eps_where_positive() -> None:

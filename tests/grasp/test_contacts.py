@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from rtg.errors import GraspError, InputError
 from rtg.grasp.contacts import (
+    CREASE_ANGLE,
     NORMAL_MODELS,
     Contacts,
     find_contacts,
@@ -239,4 +240,37 @@ def test_pad_model_with_one_ray_is_the_patch_model(scene: Scene) -> None:
     b = find_contacts(scene.client, scene.sphere, pose, pad_rays=1, normal_model="patch")
     assert a is not None and b is not None
     np.testing.assert_allclose(a.normals, b.normals, atol=0)
-    assert NORMAL_MODELS == ("patch", "pad")
+    assert NORMAL_MODELS == ("patch", "pad", "crease")
+
+
+def test_crease_model_is_pad_on_an_edge_and_patch_elsewhere(scene: Scene) -> None:
+    # On the 45° edge inside the pad (the rays land on a face leaning 45° > CREASE_ANGLE away from the pad)
+    # "crease" takes the pad's normal; on the sphere with its tangent point inside the pad (the first-touch
+    # face within a few degrees of the pad) and on the slanted face touched by the pad's rim it is exactly
+    # "patch", although "pad" takes the pad's normal on the sphere.
+    assert 0.0 < CREASE_ANGLE < 45.0
+    client, body = _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5))
+    try:
+        pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
+        pad = find_contacts(client, body, pose, normal_model="pad")
+        crease = find_contacts(client, body, pose, normal_model="crease")
+        assert pad is not None and crease is not None
+        np.testing.assert_array_equal(crease.normals, pad.normals)
+    finally:
+        client.disconnect()
+    client, body = _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5))
+    try:
+        pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
+        patch = find_contacts(client, body, pose, normal_model="patch", contact_tolerance=0.0)
+        crease = find_contacts(client, body, pose, normal_model="crease", contact_tolerance=0.0)
+        assert patch is not None and crease is not None
+        np.testing.assert_array_equal(crease.normals, patch.normals)
+    finally:
+        client.disconnect()
+    pose = GripperPose(np.add(SPHERE_C, (0.005, 0.0, 0.0)), TOP_DOWN)
+    patch = find_contacts(scene.client, scene.sphere, pose, normal_model="patch")
+    pad = find_contacts(scene.client, scene.sphere, pose, normal_model="pad")
+    crease = find_contacts(scene.client, scene.sphere, pose, normal_model="crease")
+    assert patch is not None and pad is not None and crease is not None
+    np.testing.assert_array_equal(crease.normals, patch.normals)
+    assert np.max(np.abs(pad.normals - patch.normals)) > 1e-3  # the sphere case tells the models apart

@@ -1,0 +1,37 @@
+"""The benchmark's contact-normal models against the hand's close-and-lift (rtg.bo_search.physics_check)."""
+
+from __future__ import annotations
+
+import pytest
+
+from rtg.errors import ConfigError
+
+pytest.importorskip("pybullet")
+
+
+def test_physics_check_on_the_sphere() -> None:
+    from rtg.bo_search.physics_check import physics_check
+
+    rep = physics_check(["sphere"], grid=5, normal_models=["patch", "crease"])
+    e = rep["objects"]["sphere"]
+    assert e["grasps"] == 25 and 0 < e["lifted"] < 25  # the centre holds, the box's corners miss the sphere
+    assert abs(e["settled_shift_m"][2]) < 0.002 and e["settled_rotation_deg"] < 1.0
+    patch, crease = e["models"]["patch"], e["models"]["crease"]
+    assert patch == crease  # smooth: the models are value for value equal
+    assert 0 < patch["force_closure"] <= 25 and 0.0 <= patch["agreement"] <= 1.0
+    assert patch["agreement"] == pytest.approx(
+        1.0 - (patch["lifted_not_force_closure"] + patch["force_closure_not_lifted"]) / 25)
+    assert 1 <= patch["top20"]["grasps"] and patch["top20"]["lifted"] == patch["top20"]["grasps"]
+    assert patch["top10"]["grasps"] <= patch["top20"]["grasps"]
+    assert e["top20_overlap"] == {"patch|crease": patch["top20"]["grasps"]}
+
+
+def test_physics_check_bad_input() -> None:
+    from rtg.bo_search.physics_check import physics_check
+
+    with pytest.raises(ConfigError, match="normal_models"):
+        physics_check(["sphere"], grid=3, normal_models=["mean"])
+    with pytest.raises(ConfigError, match="objects"):
+        physics_check(["teapot"], grid=3)
+    with pytest.raises(ConfigError, match="grid"):
+        physics_check(["sphere"], grid=1)
