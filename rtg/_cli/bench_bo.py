@@ -75,6 +75,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "pressing on an edge or tip pushes along its own normal), 'patch' (the dataset's: the "
                              "surface normal where the rays land) or 'pad' (the pad's normal at tangent points "
                              "too)")
+    parser.add_argument("--pad-rays", type=int, default=3, help="rays per pad side of the contacts (default 3)")
+    parser.add_argument("--crease-angle", type=float, default=30.0,
+                        help="the crease model's threshold on the touched face's lean, degrees (default 30)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -88,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
                       budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
                       warp=args.warp, uninformed=args.uninformed, failure_aware=args.failure_aware,
                       ei_xi=args.ei_xi,
-                      normal_model=args.normal_model, n_init=args.n_init)
+                      normal_model=args.normal_model, n_init=args.n_init, pad_rays=args.pad_rays,
+                      crease_angle=args.crease_angle)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")
     if args.resume and partial is None:

@@ -126,10 +126,13 @@ class PrimitiveGraspProblem:
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
         normal_model: contact-normal model, ``"crease"`` (default), ``"patch"`` or ``"pad"``
             (:data:`rtg.grasp.contacts.NORMAL_MODELS`).
+        pad_rays: rays per pad side of the contacts (default 3).
+        crease_angle: the ``"crease"`` model's threshold, degrees (default
+            :data:`rtg.grasp.contacts.CREASE_ANGLE`).
     """
 
     def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None,
-                 normal_model: str = "crease") -> None:
+                 normal_model: str = "crease", pad_rays: int = 3, crease_angle: float | None = None) -> None:
         if metric not in METRICS:
             raise ConfigError(f"metric: expected one of {METRICS}, found {metric!r}")
         if name not in PRIMITIVES:
@@ -139,7 +142,7 @@ class PrimitiveGraspProblem:
         import pybullet
         from pybullet_utils import bullet_client
 
-        from rtg.grasp.contacts import NORMAL_MODELS, find_contacts_batch, gripper_collides
+        from rtg.grasp.contacts import CREASE_ANGLE, NORMAL_MODELS, find_contacts_batch, gripper_collides
         from rtg.grasp.quality import DEFAULT_TORSION_RADIUS, characteristic_length, ferrari_canny, signed_ferrari_canny
         from rtg.grasp.types import GripperPose
         from rtg.sim.primitives import primitive_urdf
@@ -147,6 +150,12 @@ class PrimitiveGraspProblem:
         if normal_model not in NORMAL_MODELS:
             raise ConfigError(f"normal_model: expected one of {NORMAL_MODELS}, found {normal_model!r}")
         self.normal_model = normal_model
+        if not isinstance(pad_rays, int) or pad_rays < 1:
+            raise ConfigError(f"pad_rays: expected an integer >= 1, found {pad_rays!r}")
+        self.pad_rays = pad_rays
+        self.crease_angle = CREASE_ANGLE if crease_angle is None else float(crease_angle)
+        if not 0.0 < self.crease_angle < 90.0:
+            raise ConfigError(f"crease_angle: expected degrees in (0, 90), found {crease_angle!r}")
         self._find, self._collides, self._Pose = find_contacts_batch, gripper_collides, GripperPose
         self.metric = metric
         self._fc = ferrari_canny if metric == "eps" else signed_ferrari_canny
@@ -203,7 +212,8 @@ class PrimitiveGraspProblem:
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         R, P = self.poses(X)
-        contacts = self._find(self.client, self.body, R, P, normal_model=self.normal_model)
+        contacts = self._find(self.client, self.body, R, P, normal_model=self.normal_model, pad_rays=self.pad_rays,
+                              crease_angle=self.crease_angle)
         out = np.full(X.shape[0], self.floor)
         from scipy.spatial.transform import Rotation
 
@@ -300,6 +310,8 @@ class BenchConfig:
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
         normal_model: contact-normal model of the problems, ``"crease"`` (default), ``"patch"`` (the
             dataset's) or ``"pad"`` (:mod:`rtg.grasp.contacts`, module docstring).
+        pad_rays: rays per pad side of the problems' contacts (default 3).
+        crease_angle: the ``"crease"`` model's threshold, degrees in (0, 90) (default 30).
     """
 
     objects: tuple[str, ...] = PRIMITIVES
@@ -319,6 +331,8 @@ class BenchConfig:
     ei_xi: float = 0.5
     method_kwargs: dict = field(default_factory=dict)
     normal_model: str = "crease"
+    pad_rays: int = 3
+    crease_angle: float = 30.0
 
     def __post_init__(self) -> None:
         for o in self.objects:
@@ -337,6 +351,10 @@ class BenchConfig:
 
         if self.normal_model not in NORMAL_MODELS:
             raise ConfigError(f"BenchConfig.normal_model: expected one of {NORMAL_MODELS}, found {self.normal_model!r}")
+        if not isinstance(self.pad_rays, int) or self.pad_rays < 1:
+            raise ConfigError(f"BenchConfig.pad_rays: expected an integer >= 1, found {self.pad_rays!r}")
+        if not 0.0 < self.crease_angle < 90.0:
+            raise ConfigError(f"BenchConfig.crease_angle: expected degrees in (0, 90), found {self.crease_angle!r}")
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
@@ -405,7 +423,9 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     from tqdm import tqdm
 
     factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric,
-                                                                        normal_model=cfg.normal_model))
+                                                                        normal_model=cfg.normal_model,
+                                                                        pad_rays=cfg.pad_rays,
+                                                                        crease_angle=cfg.crease_angle))
     cfg_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}
     cfg_dict = json.loads(json.dumps(cfg_dict))  # as it reads back from the file
     done = _load_checkpoint(checkpoint, cfg_dict)

@@ -67,9 +67,9 @@ from rtg.grasp.types import (
 )
 
 _GRID_SLACK = 1e-6  # metres
-#: Degrees: the ``"crease"`` model takes the pad's normal only where the touched face leans away from the pad by more.
+#: Degrees: the ``"crease"`` model takes the pad's normal only where the touched face leans away from the pad by more
+#: (the default of ``crease_angle``).
 CREASE_ANGLE = 30.0
-_COS_CREASE = float(np.cos(np.deg2rad(CREASE_ANGLE)))
 _FLAT_TANGENT = 1e-6  # |tangential part| of a unit hit normal below which the surface faces the pad squarely
 
 __all__ = [
@@ -181,6 +181,7 @@ def find_contacts_batch(
     pad_rays: int = 3,
     contact_tolerance: float = 0.002,
     normal_model: str = "patch",
+    crease_angle: float = CREASE_ANGLE,
 ) -> list[Contacts | None]:
     """Jaw contacts for many gripper poses with one ``rayTestBatch`` call (or a few, beyond 8192 rays).
 
@@ -194,6 +195,7 @@ def find_contacts_batch(
         contact_tolerance: pad compliance, metres: rays that touch within this distance of a finger's
             first touch form its contact patch (contact = patch centroid, normal = mean patch normal).
         normal_model: ``"patch"``, ``"pad"`` or ``"crease"`` (:data:`NORMAL_MODELS`, module docstring).
+        crease_angle: degrees in (0, 90); the ``"crease"`` model's threshold on the touched face's lean.
 
     Returns:
         S entries, :class:`Contacts` or ``None`` for a miss (see the module docstring).
@@ -207,6 +209,8 @@ def find_contacts_batch(
         raise InputError(f"contact_tolerance: expected >= 0 m, found {contact_tolerance}")
     if normal_model not in NORMAL_MODELS:
         raise InputError(f"normal_model: expected one of {NORMAL_MODELS}, found {normal_model!r}")
+    if not 0.0 < crease_angle < 90.0:
+        raise InputError(f"crease_angle: expected degrees in (0, 90), found {crease_angle!r}")
     center = _body_com(client, body_id)
     S = R.shape[0]
     if S == 0:
@@ -255,7 +259,8 @@ def find_contacts_batch(
     pts_all = np.einsum("sfk,sfki->sfi", weight, hit_pos)
     nrm_all = -np.einsum("sfk,sfki->sfi", weight, hit_nrm)
     if normal_model in ("pad", "crease"):
-        nrm_all = _pad_normals(R, off, frac_t, hit_nrm, nrm_all, crease_only=normal_model == "crease")
+        crease = crease_angle if normal_model == "crease" else None
+        nrm_all = _pad_normals(R, off, frac_t, hit_nrm, nrm_all, crease_angle=crease)
     nrm_len = np.linalg.norm(nrm_all, axis=2)
     valid &= np.all(nrm_len > 1e-6, axis=1)
     out: list[Contacts | None] = []
@@ -268,8 +273,8 @@ def find_contacts_batch(
 
 
 def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np.ndarray,
-                 patch_normals: np.ndarray, *, crease_only: bool = False) -> np.ndarray:
-    """Contact normals of the ``"pad"`` (or, with ``crease_only``, ``"crease"``) model, (S, 2, 3), into the object.
+                 patch_normals: np.ndarray, *, crease_angle: float | None = None) -> np.ndarray:
+    """Contact normals of the ``"pad"`` (or, with ``crease_angle``, ``"crease"``) model, (S, 2, 3), into the object.
 
     A finger touches inside its pad when the surface, climbing from the first-touch ray along
     u = −(tangential part of the hit normal), stays over the sampled pad: the point half a ray spacing
@@ -283,8 +288,8 @@ def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np
         frac_t: (S, 2, k) hit fractions along each ray, ``inf`` where the ray misses the target.
         hit_nrm: (S, 2, k, 3) world hit normals (pointing out of the object).
         patch_normals: (S, 2, 3) the ``"patch"`` model's normals (kept where the pad's rim touches).
-        crease_only: the ``"crease"`` model: the pad's normal only where, besides, the first-touch ray's face
-            leans away from the pad by more than :data:`CREASE_ANGLE`.
+        crease_angle: degrees; the ``"crease"`` model: the pad's normal only where, besides, the first-touch
+            ray's face leans away from the pad by more than this (``None``: the ``"pad"`` model).
     """
     if off.shape[0] < 2:
         return patch_normals
@@ -302,9 +307,9 @@ def _pad_normals(R: np.ndarray, off: np.ndarray, frac_t: np.ndarray, hit_nrm: np
     inside = np.all((uphill >= lo - _GRID_SLACK) & (uphill <= hi + _GRID_SLACK), axis=2) | (up_len < _FLAT_TANGENT)
     jaw = R[:, :, 1]  # finger 0 (at +y) pushes along −y into the object, finger 1 along +y
     pad = np.stack([-jaw, jaw], axis=1)  # (S, 2, 3)
-    if crease_only:
-        # the touched face leans away from the pad by more than CREASE_ANGLE: an edge or tip, not a smooth top
-        inside &= np.einsum("sfi,sfi->sf", -n_first, pad) < _COS_CREASE
+    if crease_angle is not None:
+        # the touched face leans away from the pad by more than crease_angle: an edge or tip, not a smooth top
+        inside &= np.einsum("sfi,sfi->sf", -n_first, pad) < np.cos(np.deg2rad(crease_angle))
     return np.where(inside[..., None], pad, patch_normals)
 
 
@@ -317,6 +322,7 @@ def find_contacts(
     pad_rays: int = 3,
     contact_tolerance: float = 0.002,
     normal_model: str = "patch",
+    crease_angle: float = CREASE_ANGLE,
 ) -> Contacts | None:
     """Where the closing Panda jaws touch the target body, by ray casts along the jaw axis.
 
@@ -328,6 +334,7 @@ def find_contacts(
         pad_rays: rays per pad side (pad_rays² rays per finger).
         contact_tolerance: pad compliance, metres (see :func:`find_contacts_batch`).
         normal_model: ``"patch"``, ``"pad"`` or ``"crease"`` (module docstring).
+        crease_angle: the ``"crease"`` model's threshold, degrees (:func:`find_contacts_batch`).
 
     Returns:
         :class:`Contacts` (row 0: the +y finger) or ``None`` when the jaws close on nothing of the target,
@@ -341,6 +348,7 @@ def find_contacts(
     return find_contacts_batch(
         client, body_id, pose.rotation[None], pose.position[None], open_width=open_width, pad_rays=pad_rays,
         contact_tolerance=contact_tolerance, normal_model=normal_model,
+        crease_angle=crease_angle,
     )[0]
 
 

@@ -123,9 +123,15 @@ def test_bench_config_metric() -> None:
 
 
 def test_bench_config_normal_model() -> None:
-    assert BenchConfig().normal_model == "crease"
+    cfg = BenchConfig()
+    assert cfg.normal_model == "crease" and cfg.pad_rays == 3 and cfg.crease_angle == 30.0
     with pytest.raises(ConfigError, match="normal_model"):
         BenchConfig(normal_model="mean")
+    with pytest.raises(ConfigError, match="pad_rays"):
+        BenchConfig(pad_rays=0)
+    for bad in (0.0, 90.0, float("nan")):
+        with pytest.raises(ConfigError, match="crease_angle"):
+            BenchConfig(crease_angle=bad)
 
 
 def test_pad_normals_widen_the_star_tip_optimum() -> None:
@@ -144,12 +150,19 @@ def test_pad_normals_widen_the_star_tip_optimum() -> None:
         assert np.all(y_pad >= y_patch - 1e-12)
         assert np.any(y_pad > y_patch + 0.1 * abs(y_pad).max())
         np.testing.assert_array_equal(y_crease, y_pad)  # tips: the faces lean more than CREASE_ANGLE
+        steep = PrimitiveGraspProblem("star_prism", 2, normal_model="crease", crease_angle=89.0)
+        np.testing.assert_array_equal(steep(X), y_patch)  # no face leans 89°: the patch model everywhere
+        steep.close()
     finally:
         patch.close()
         pad.close()
         crease.close()
     with pytest.raises(ConfigError, match="normal_model"):
         PrimitiveGraspProblem("star_prism", 2, normal_model="mean")
+    with pytest.raises(ConfigError, match="crease_angle"):
+        PrimitiveGraspProblem("star_prism", 2, crease_angle=95.0)
+    with pytest.raises(ConfigError, match="pad_rays"):
+        PrimitiveGraspProblem("star_prism", 2, pad_rays=0)
 
 
 @pytest.mark.parametrize("name", ["sphere", "cylinder"])

@@ -171,6 +171,8 @@ def test_bad_arguments(scene: Scene) -> None:
         find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), open_width=0.2)
     with pytest.raises(InputError, match="normal_model"):
         find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), normal_model="mean")
+    with pytest.raises(InputError, match="crease_angle"):
+        find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), normal_model="crease", crease_angle=90.0)
 
 
 def _yawed_box(half: tuple[float, float, float], yaw_deg: float, position: tuple[float, float, float]):
