@@ -12,10 +12,10 @@ lifts it", how many lifted grasps the model calls not force closure, and how man
 puts within 20 % and 10 % of its optimum lift. A binary lift test cannot rank good grasps against better
 ones, so these figures check a model's force-closure boundary and its top set, not its whole landscape.
 
-The primitive settles on the plane before the grasps (a few millimetres for the meshes whose lowest
-collision point sits above the frame's −height/2); every grasp is moved with the settled object (its
-position; the settled rotation is reported as ``settled_rotation_deg``), so that each tries the same place on
-the object as the benchmark scores.
+The plane is at the bottom of the primitive's bounding box, and the primitive settles on it before the
+grasps (3 mm for the compound meshes, whose pieces' collision margins pad the box); every grasp is moved by the
+settled displacement (``settled_shift_m``; the settled rotation is ``settled_rotation_deg``), so that each tries
+the place on the object the benchmark scores.
 """
 
 from __future__ import annotations
@@ -46,13 +46,16 @@ def _lift_grid(name: str, R: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, dic
     try:
         c.setGravity(0.0, 0.0, -9.81)
         body = c.loadURDF(str(primitive_urdf(name)), basePosition=[0.0, 0.0, 0.0])
-        lo, hi = c.getAABB(body)
+        lo, _ = c.getAABB(body)
         c.createMultiBody(0.0, c.createCollisionShape(pybullet.GEOM_PLANE), basePosition=[0.0, 0.0, float(lo[2])])
+        # PyBullet reports the base's centre of mass, not the URDF frame: the settling is its displacement
+        pos0, quat0 = c.getBasePositionAndOrientation(body)
         for _ in range(_SETTLE_STEPS):
             c.stepSimulation()
         pos, quat = c.getBasePositionAndOrientation(body)
-        shift = np.asarray(pos, dtype=np.float64)
-        rot_deg = float(np.degrees(Rotation.from_quat(quat).magnitude()))
+        shift = np.asarray(pos, dtype=np.float64) - np.asarray(pos0, dtype=np.float64)
+        turn = Rotation.from_quat(quat) * Rotation.from_quat(quat0).inv()
+        rot_deg = float(np.degrees(turn.magnitude()))
         hand = FloatingHand(c)
         state = c.saveState()
         lift = np.zeros(len(P), dtype=bool)
@@ -62,6 +65,12 @@ def _lift_grid(name: str, R: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, dic
     finally:
         c.disconnect()
     return lift, {"settled_shift_m": shift.tolist(), "settled_rotation_deg": rot_deg}
+
+
+def _top_set(q: np.ndarray, level: str) -> np.ndarray:
+    """(n,) bool: the grasps within ``level`` % of the best (none when no grasp is in force closure)."""
+    best = float(q.max())
+    return q >= (1.0 - int(level) / 100.0) * best if best > 0 else np.zeros(q.shape, dtype=bool)
 
 
 def _model_stats(q: np.ndarray, lift: np.ndarray) -> dict[str, Any]:
@@ -74,7 +83,7 @@ def _model_stats(q: np.ndarray, lift: np.ndarray) -> dict[str, Any]:
         "optimum": float(q.max()),
     }
     for lev in ("20", "10"):
-        top = q >= (1.0 - int(lev) / 100.0) * q.max() if q.max() > 0 else np.zeros_like(lift)
+        top = _top_set(q, lev)
         out[f"top{lev}"] = {"grasps": int(top.sum()), "lifted": int(np.sum(top & lift))}
     return out
 
@@ -125,7 +134,7 @@ def physics_check(objects: Sequence[str], *, grid: int = 41, normal_models: Sequ
         lift, settled = _lift_grid(name, R, P)
         entry: dict[str, Any] = {"grasps": int(len(G)), "lifted": int(lift.sum()), **settled,
                                  "models": {m: _model_stats(q[m], lift) for m in models}}
-        tops = {m: q[m] >= 0.8 * q[m].max() for m in models}
+        tops = {m: _top_set(q[m], "20") for m in models}
         entry["top20_overlap"] = {f"{a}|{c}": int(np.sum(tops[a] & tops[c]))
                                   for i, a in enumerate(models) for c in models[i + 1:]}
         entry["seconds"] = time.perf_counter() - t0
