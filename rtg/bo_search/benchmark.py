@@ -23,8 +23,9 @@ object's characteristic length):
   own normal; ``"patch"`` (the dataset's labels) or ``"pad"`` (the pad's normal also at tangent points of
   smooth surfaces); see :mod:`rtg.grasp.contacts`. On the sphere, glass, cylinder and cuboid ``"crease"`` and
   ``"patch"`` give the same values; they differ at the star's tips and the mug's handle, where two or three
-  rays per pad sample a tip's faces at random, and where the hand's close-and-lift sides with ``"crease"``
-  (:mod:`rtg.bo_search.physics_check`, ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
+  rays per pad sample a tip's faces at random. On the star the hand's close-and-lift agrees with
+  ``"crease"``'s force closure more often than with ``"patch"``'s (:mod:`rtg.bo_search.physics_check`,
+  ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
   objects it is the more precise of the two (BENCHMARKS.md), and a planner acts on its top-rated grasps.
 
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
