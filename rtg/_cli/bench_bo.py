@@ -35,6 +35,7 @@ import argparse
 import time
 from pathlib import Path
 
+from rtg._cli._common import comma_list
 from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
 from rtg.bo_search.search import UNINFORMED
 from rtg.errors import ConfigError
@@ -43,20 +44,16 @@ from rtg.grasp.types import NORMAL_MODELS
 __all__ = ["add_arguments", "run"]
 
 
-def _csv(s: str) -> tuple[str, ...]:
-    return tuple(x.strip() for x in s.split(",") if x.strip())
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--objects", type=_csv, default=PRIMITIVES,
+    parser.add_argument("--objects", type=comma_list, default=PRIMITIVES,
                         help="comma-separated primitives (default: all six)")
-    parser.add_argument("--methods", type=_csv, default=("ucb", "ei", "random", "cem"),
+    parser.add_argument("--methods", type=comma_list, default=("ucb", "ei", "random", "cem"),
                         help=f"comma-separated methods from {sorted(BENCH_METHODS)}")
     parser.add_argument("--repeats", type=int, default=20, help="seeds per object and method (default 20)")
     parser.add_argument("--budget", type=int, default=60, help="trials per search (default 60)")
-    parser.add_argument("--dims", type=_csv, default=("2",), help="'2', '4' or '2,4' (default 2)")
+    parser.add_argument("--dims", type=comma_list, default=("2",), help="'2', '4' or '2,4' (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="base seed")
     parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
                         help="objective: signed Ferrari-Canny (default) or plain epsilon")

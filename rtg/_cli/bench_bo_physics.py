@@ -15,12 +15,8 @@ from __future__ import annotations
 
 import argparse
 
-from rtg._cli._common import add_json_argument, emit
+from rtg._cli._common import add_json_argument, comma_list, emit
 from rtg.grasp.types import NORMAL_MODELS
-
-
-def _csv(text: str) -> tuple[str, ...]:
-    return tuple(t for t in text.split(",") if t)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,9 +24,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--objects", type=_csv, default=PRIMITIVES, help="comma-separated primitives (default all six)")
+    parser.add_argument("--objects", type=comma_list, default=PRIMITIVES,
+                        help="comma-separated primitives (default all six)")
     parser.add_argument("--grid", type=int, default=41, help="grid points per axis (default 41)")
-    parser.add_argument("--normal-models", type=_csv, default=NORMAL_MODELS,
+    parser.add_argument("--normal-models", type=comma_list, default=NORMAL_MODELS,
                         help=f"comma-separated contact-normal models (default {','.join(NORMAL_MODELS)})")
     add_json_argument(parser)
 
