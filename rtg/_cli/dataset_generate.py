@@ -35,8 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std, metres (default 0)")
     parser.add_argument("--physics", action="store_true", help="also compute grasp_success with a floating Panda hand")
     parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
-                        help="contact normals for the labels: 'patch' (default, the shipped dataset's) or 'pad' "
-                             "(a flat pad touching an edge or tip inside it pushes along its own normal)")
+                        help="contact normals for the labels: 'patch' (default, the shipped dataset's), 'pad' "
+                             "(a flat pad touching an edge, tip or tangent point inside it pushes along its own "
+                             "normal) or 'crease' ('pad' at edges and tips only)")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--backend", default="process", choices=("process", "ray"))
     parser.add_argument("--seed", type=int, default=0)

@@ -472,7 +472,7 @@ def evaluate_grasp(
             that 8 edges (atan(μ cos 22.5°)) accept.
         pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`); ray casts against
             convex meshes cost ≈ 20 µs each, so ``pad_rays=2`` halves the ray time.
-        normal_model: contact normals, ``"patch"`` (default) or ``"pad"`` (:mod:`rtg.grasp.contacts`).
+        normal_model: contact normals, ``"patch"`` (default), ``"pad"`` or ``"crease"`` (:mod:`rtg.grasp.contacts`).
 
     Returns:
         :class:`GraspQuality`.
