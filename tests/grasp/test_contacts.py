@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 import pybullet
 import pytest
@@ -175,21 +178,25 @@ def test_bad_arguments(scene: Scene) -> None:
         find_contacts(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN), normal_model="crease", crease_angle=90.0)
 
 
-def _yawed_box(half: tuple[float, float, float], yaw_deg: float, position: tuple[float, float, float]):
+@contextmanager
+def _yawed_box(half: tuple[float, float, float], yaw_deg: float,
+               position: tuple[float, float, float]) -> Iterator[tuple[BulletClient, int]]:
     """A fresh DIRECT client holding one box rotated about z (its own client: the shared scene stays as is)."""
     client = BulletClient(connection_mode=pybullet.DIRECT)
-    q = Rotation.from_euler("z", yaw_deg, degrees=True).as_quat()
-    body = client.createMultiBody(0.1, client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half),
-                                  basePosition=position, baseOrientation=q.tolist())
-    return client, body
+    try:
+        q = Rotation.from_euler("z", yaw_deg, degrees=True).as_quat()
+        body = client.createMultiBody(0.1, client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half),
+                                      basePosition=position, baseOrientation=q.tolist())
+        yield client, body
+    finally:
+        client.disconnect()
 
 
 def test_pad_model_takes_the_pad_normal_on_an_edge_inside_the_pad() -> None:
     # A square prism turned 45° about z, 3 mm off the pad centre along the pad width: each pad meets a vertical
     # edge between two of its rays. The rays land on one face (normal 45° from the jaw); a rigid flat pad
     # pressing on an edge pushes along its own normal.
-    client, body = _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5))
-    try:
+    with _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5)) as (client, body):
         pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
         patch = find_contacts(client, body, pose, normal_model="patch")
         pad = find_contacts(client, body, pose, normal_model="pad")
@@ -198,15 +205,12 @@ def test_pad_model_takes_the_pad_normal_on_an_edge_inside_the_pad() -> None:
         np.testing.assert_allclose(np.abs(patch.normals @ y), np.cos(np.pi / 4), atol=1e-6)
         np.testing.assert_allclose(pad.normals, [-y, y], atol=1e-12)
         np.testing.assert_allclose(pad.points, patch.points, atol=1e-12)
-    finally:
-        client.disconnect()
 
 
 def test_pad_model_keeps_the_face_normal_where_the_rim_touches() -> None:
     # A long box turned 10° about z: its faces are slanted across the whole pad, the pad's rim touches first,
     # and both models give the face normal.
-    client, body = _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5))
-    try:
+    with _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5)) as (client, body):
         pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
         patch = find_contacts(client, body, pose, normal_model="patch", contact_tolerance=0.0)
         pad = find_contacts(client, body, pose, normal_model="pad", contact_tolerance=0.0)
@@ -214,8 +218,6 @@ def test_pad_model_keeps_the_face_normal_where_the_rim_touches() -> None:
         face_y = Rotation.from_euler("z", 10.0, degrees=True).apply([0.0, 1.0, 0.0])
         np.testing.assert_allclose(np.abs(pad.normals @ face_y), 1.0, atol=1e-6)
         np.testing.assert_allclose(pad.normals, patch.normals, atol=1e-12)
-    finally:
-        client.disconnect()
 
 
 @pytest.mark.parametrize("dx, inside", [(0.005, True), (0.025, False)])
@@ -251,24 +253,18 @@ def test_crease_model_is_pad_on_an_edge_and_patch_elsewhere(scene: Scene) -> Non
     # face within a few degrees of the pad) and on the slanted face touched by the pad's rim it is exactly
     # "patch", although "pad" takes the pad's normal on the sphere.
     assert 0.0 < CREASE_ANGLE < 45.0
-    client, body = _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5))
-    try:
+    with _yawed_box((0.015, 0.015, 0.03), 45.0, (0.003, 0.0, 0.5)) as (client, body):
         pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
         pad = find_contacts(client, body, pose, normal_model="pad")
         crease = find_contacts(client, body, pose, normal_model="crease")
         assert pad is not None and crease is not None
         np.testing.assert_array_equal(crease.normals, pad.normals)
-    finally:
-        client.disconnect()
-    client, body = _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5))
-    try:
+    with _yawed_box((0.06, 0.02, 0.03), 10.0, (0.0, 0.0, 0.5)) as (client, body):
         pose = GripperPose([0.0, 0.0, 0.5], TOP_DOWN)
         patch = find_contacts(client, body, pose, normal_model="patch", contact_tolerance=0.0)
         crease = find_contacts(client, body, pose, normal_model="crease", contact_tolerance=0.0)
         assert patch is not None and crease is not None
         np.testing.assert_array_equal(crease.normals, patch.normals)
-    finally:
-        client.disconnect()
     pose = GripperPose(np.add(SPHERE_C, (0.005, 0.0, 0.0)), TOP_DOWN)
     patch = find_contacts(scene.client, scene.sphere, pose, normal_model="patch")
     pad = find_contacts(scene.client, scene.sphere, pose, normal_model="pad")
