@@ -72,6 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "pressing on an edge or tip pushes along its own normal), 'patch' (the dataset's: the "
                              "surface normal where the rays land) or 'pad' (the pad's normal at tangent points "
                              "too)")
+    parser.add_argument("--grid-2d", type=int, default=61, help="grid points per axis of the 2-D optimum (default 61)")
     parser.add_argument("--pad-rays", type=int, default=3, help="rays per pad side of the contacts (default 3)")
     parser.add_argument("--crease-angle", type=float, default=30.0,
                         help="the crease model's threshold on the touched face's lean, degrees (default 30)")
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
                       warp=args.warp, uninformed=args.uninformed, failure_aware=args.failure_aware,
                       ei_xi=args.ei_xi,
                       normal_model=args.normal_model, n_init=args.n_init, pad_rays=args.pad_rays,
-                      crease_angle=args.crease_angle)
+                      crease_angle=args.crease_angle, grid_2d=args.grid_2d)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")
     if args.resume and partial is None:
