@@ -21,10 +21,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rtg.jsonio import write_json
     from rtg.pipeline import EpisodeConfig, run_episode
+    from rtg.planning import PlannerConfig
+    from rtg.sim import SimConfig
 
     out = Path(args.out)
-    cfg = EpisodeConfig(seed=args.seed, object_split=args.split, num_objects=args.objects, query=args.query,
-                        search=args.search, model=args.model, video_dir=None if args.no_video else str(out))
+    cfg = EpisodeConfig(seed=args.seed, query=args.query, video_dir=None if args.no_video else str(out),
+                        sim=SimConfig(num_objects=args.objects, object_split=args.split),
+                        planner=PlannerConfig(search=args.search, model=args.model))
     r = run_episode(cfg)
     rec = r.to_dict()
     write_json(rec, out / "report.json")

@@ -46,9 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rtg.pipeline import EpisodeConfig
     from rtg.pipeline.runner import EpisodesConfig, markdown_report, run_episodes
+    from rtg.planning import PlannerConfig
 
-    base = EpisodeConfig(budget=args.budget, query=args.query, use_mask=not args.no_mask, model=args.model,
-                         video_dir=args.video)
+    base = EpisodeConfig(query=args.query, use_mask=not args.no_mask, video_dir=args.video,
+                         planner=PlannerConfig(budget=args.budget, model=args.model))
     cfg = EpisodesConfig(n=args.n, seed=args.seed, object_split=args.split, min_objects=args.min_objects,
                          max_objects=args.max_objects, searches=tuple(s.strip() for s in args.search.split(",")),
                          base=base)

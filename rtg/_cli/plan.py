@@ -29,34 +29,10 @@ import sys
 from pathlib import Path
 
 from rtg._cli._common import add_json_argument, write_json
+from rtg.bo_search.grasp_search import SEARCH_METHODS
 from rtg.errors import ConfigError
 
-__all__ = ["add_arguments", "run", "parse_query"]
-
-_QUERY_WORDS = ("largest", "smallest", "nearest")
-
-
-def parse_query(text: str) -> object:
-    """``--query`` → :class:`rtg.detect.Query`: ``largest``, ``smallest``, ``nearest``, ``color=NAME`` (or just
-    a colour name), optionally combined with a comma: ``color=red,smallest``."""
-    from rtg.detect.query import Query
-
-    kw: dict[str, object] = {}
-    for part in (p.strip().lower() for p in text.split(",") if p.strip()):
-        if part in _QUERY_WORDS:
-            kw[part] = True
-        elif part.startswith("color="):
-            kw["color"] = part.split("=", 1)[1]
-        else:
-            from rtg.colors import COLOR_NAMES
-
-            if part in COLOR_NAMES:
-                kw["color"] = part
-            else:
-                raise ConfigError(f"--query: expected largest|smallest|nearest|color=NAME (NAME one of "
-                                  f"{', '.join(COLOR_NAMES)}), found {part!r}")
-    return Query(**kw)  # type: ignore[arg-type]
-
+__all__ = ["add_arguments", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -69,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='intrinsics: K.json (3x3 or {"K": ...}), K.intr (autolab) or "fx,fy,cx,cy"')
     parser.add_argument("--query", default="largest", metavar="Q",
                         help="which object: largest (default) | smallest | nearest | color=NAME[,smallest...]")
-    parser.add_argument("--search", default="ucb", choices=("ucb", "ei", "random", "cem"),
+    parser.add_argument("--search", default="ucb", choices=SEARCH_METHODS,
                         help="grasp search method (default ucb)")
     parser.add_argument("--budget", type=int, default=50, metavar="N", help="grasps tried (default 50)")
     parser.add_argument("--model", default=None, metavar="CKPT",
@@ -83,9 +59,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.planning.plan import plan_files
+    from rtg.detect.query import Query
+    from rtg.planning import plan_files
 
-    query = parse_query(args.query)
+    query = Query.parse(args.query, name="--query")
     if args.seed < 0:
         raise ConfigError(f"--seed: expected an int >= 0, found {args.seed}")
     if args.threads < 1:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from rtg.bo_search.acquisition import beta_from_slides, expected_improvement, srinivas_beta, ucb
 from rtg.bo_search.functions import BRANIN, HARTMANN3, TestFunction, hartmann3, neg_branin
 from rtg.bo_search.gp import GaussianProcess, GPConfig, as_bounds
+from rtg.bo_search.grasp_search import METHODS, SEARCH_METHODS, GraspPlan, GraspSearchConfig, grasp_bounds, plan_grasp
 from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import (
     CEM,
@@ -27,6 +28,12 @@ from rtg.bo_search.search import (
 )
 
 __all__ = [
+    "SEARCH_METHODS",
+    "METHODS",
+    "GraspSearchConfig",
+    "GraspPlan",
+    "plan_grasp",
+    "grasp_bounds",
     "GaussianProcess",
     "GPConfig",
     "as_bounds",

@@ -29,9 +29,12 @@ from rtg.bo_search.optimize import InnerConfig
 from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, SearchResult
 from rtg.errors import ConfigError, InputError, SearchError
 
-__all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS"]
+__all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS", "SEARCH_METHODS"]
 
+#: The search-method registry: the one place that maps a method's name to its class.
 METHODS: dict[str, type[Search]] = {"ucb": GPUCB, "ei": ExpectedImprovement, "random": RandomSearch, "cem": CEM}
+#: The names of :data:`METHODS`, in order (GP-UCB first: the default).
+SEARCH_METHODS: tuple[str, ...] = tuple(METHODS)
 
 
 @dataclass(frozen=True)

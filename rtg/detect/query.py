@@ -10,7 +10,10 @@ import numpy as np
 from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionFailed
 
-__all__ = ["Query", "select"]
+__all__ = ["Query", "select", "QUERY_WORDS"]
+
+#: The pickers :meth:`Query.parse` accepts as words.
+QUERY_WORDS = ("largest", "smallest", "nearest")
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,37 @@ class Query:
                 "Query: expected at most one of largest, smallest, nearest/nearest_to, index, point; "
                 f"found {self!r}"
             )
+
+    @classmethod
+    def parse(cls, text: str, *, name: str = "query") -> Query:
+        """The one query grammar of rtg (``rtg plan --query``, ``rtg episodes --query``, the environment).
+
+        Comma-separated parts, case-insensitive: ``largest`` | ``smallest`` | ``nearest`` | ``color=NAME`` | a
+        bare colour ``NAME`` (one of :data:`rtg.colors.COLOR_NAMES`); e.g. ``"color=red,smallest"``,
+        ``"red"``, ``"largest"``. An empty string is ``Query()`` (the largest object). ``name`` is what error
+        messages call the text (the CLI passes its option, ``--query``).
+
+        Raises:
+            ConfigError: an unknown word or colour, or two pickers at once.
+        """
+        from rtg.colors import COLOR_NAMES
+
+        if not isinstance(text, str):
+            raise ConfigError(f"{name}: expected a string such as 'color=red,smallest', found {type(text).__name__}")
+        kw: dict[str, object] = {}
+        for part in (p.strip().lower() for p in text.split(",") if p.strip()):
+            colour = part.split("=", 1)[1].strip() if part.startswith("color=") else part
+            if part in QUERY_WORDS:
+                kw[part] = True
+            elif colour in COLOR_NAMES and "color" not in kw:
+                kw["color"] = colour
+            else:
+                raise ConfigError(f"{name}: expected comma-separated parts from {', '.join(QUERY_WORDS)}, "
+                                  f"color=NAME (NAME one of {', '.join(COLOR_NAMES)}); found {part!r} in {text!r}")
+        try:
+            return cls(**kw)  # type: ignore[arg-type]
+        except ConfigError as exc:
+            raise ConfigError(f"{name} {text!r}: {exc}") from None
 
     def describe(self) -> str:
         """A short human-readable description, e.g. ``"the largest red object"``."""

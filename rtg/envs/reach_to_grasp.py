@@ -17,13 +17,16 @@ wall-clock stage timings are in ``env.unwrapped.last_timings`` (not in ``info``,
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from rtg.errors import ConfigError
+
+if TYPE_CHECKING:
+    from rtg.planning import PlannerConfig
 
 __all__ = ["ReachToGraspEnv"]
 
@@ -35,6 +38,8 @@ class ReachToGraspEnv(gym.Env):
         object_split: ``"train"`` / ``"test"`` / ``"primitives"``.
         num_objects: objects on the table (>= 1).
         query: as :class:`rtg.pipeline.EpisodeConfig.query` (default: a random object's colour).
+        planner: the planner's settings (:class:`rtg.planning.PlannerConfig`); only its discovery runs here,
+            since the agent chooses the grasp.
         mask_source: ``"detection"`` (GrabCut + query, as the pipeline) or ``"ground_truth"``.
         render_mode: ``None`` or ``"rgb_array"`` (the camera image).
     """
@@ -48,8 +53,10 @@ class ReachToGraspEnv(gym.Env):
         query: str = "color",
         mask_source: str = "detection",
         render_mode: str | None = None,
+        planner: PlannerConfig | None = None,
     ) -> None:
         from rtg.pipeline import EpisodeConfig
+        from rtg.planning import Planner, PlannerConfig
         from rtg.sim import SimConfig, World
 
         if mask_source not in ("detection", "ground_truth"):
@@ -58,10 +65,13 @@ class ReachToGraspEnv(gym.Env):
             raise ConfigError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         if num_objects < 1:
             raise ConfigError(f"num_objects: expected >= 1, found {num_objects}")
-        self.episode_config = EpisodeConfig(object_split=object_split, num_objects=num_objects, query=query)
+        sim = SimConfig(num_objects=num_objects, object_split=object_split)
+        self.episode_config = EpisodeConfig(query=query, sim=sim,
+                                            planner=planner if planner is not None else PlannerConfig())
         self.mask_source = mask_source
         self.render_mode = render_mode
-        self._world = World(SimConfig(num_objects=num_objects, object_split=object_split))
+        self._planner = Planner(self.episode_config.planner)
+        self._world = World(self.episode_config.sim)
         cam = self._world.config.camera
         H, W = cam.height, cam.width
         self.observation_space = spaces.Dict(
@@ -96,18 +106,14 @@ class ReachToGraspEnv(gym.Env):
                 mask = obs.seg == target.id
                 discovered, iou = True, 1.0
             else:
-                from rtg.detect import GrabCutDiscovery, mask_iou, select
-                from rtg.errors import DetectionFailed
-                from rtg.pipeline.episode import query_from_string
+                from rtg.detect import Query, mask_iou
 
-                detections = GrabCutDiscovery().discover(obs.rgb, obs.depth, obs.K, rng=rng)
-                try:
-                    det = select(detections, query_from_string(query), K=obs.K)
+                located = self._planner.locate(obs.depth, obs.K, obs.rgb, query=Query.parse(query), rng=rng)
+                detections, det = located.detections, located.target
+                if det is not None:
                     mask = det.mask
                     iou = float(mask_iou(det.mask, obs.seg == target.id))
                     discovered = iou >= 0.5
-                except DetectionFailed:
-                    pass
         self._obs = obs
         self._state = {
             "target": target, "query": query, "discovered": discovered, "iou": iou, "scene_seed": scene_seed,

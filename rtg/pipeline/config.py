@@ -6,73 +6,80 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rtg.errors import ConfigError
+from rtg.planning.planner import PlannerConfig
+from rtg.sim.config import SimConfig
 
-__all__ = ["EpisodeConfig", "EpisodeResult", "STAGES", "SEARCHES", "QUERY_KINDS"]
+__all__ = ["EpisodeConfig", "ExecutionConfig", "EpisodeResult", "STAGES", "RANDOM_COLOR_QUERY"]
 
+#: The components an episode reports (the seed slides' table); ``failed_stage`` is always one of them.
 STAGES = ("discovered", "reached", "grasped")
-SEARCHES = ("ucb", "ei", "random", "cem")
-#: How the episode picks what to ask for when ``query`` is None: the colour of one object chosen by the seed.
-QUERY_KINDS = ("color", "largest", "smallest", "nearest")
+#: ``EpisodeConfig.query`` value that asks for the colour of one visible object drawn by the episode's seed.
+RANDOM_COLOR_QUERY = "color"
 
 
 @dataclass(frozen=True)
-class EpisodeConfig:
-    """One episode: the scene, what is asked for, and how the grasp is searched.
+class ExecutionConfig:
+    """How the planned grasp is executed on the Panda.
 
     Attributes:
-        seed: scene, query and search seed; the same seed gives the same episode.
-        object_split: ``"train"`` / ``"test"`` / ``"primitives"``.
-        num_objects: objects on the table (0 allowed: the episode then fails at discovery, cleanly).
-        query: ``"color"`` (the colour of an object drawn by the seed), ``"largest"``, ``"smallest"``,
-            ``"nearest"`` (to the camera), or ``"color=<name>"`` for a fixed colour.
-        search: grasp search method: ``"ucb"`` (GP-UCB, default), ``"ei"``, ``"random"`` (Monte-Carlo), ``"cem"``.
-        budget: quality evaluations the search may spend.
-        use_mask: search inside the target's mask (True) or over the whole image (False, ``--no-mask``).
-        model: GQ-CNN checkpoint path (None: the shipped one).
         pregrasp_offset: metres the pre-grasp pose stands back from the grasp along the approach axis.
         lift_height: metres the object is lifted after closing.
         approach_speed: m/s of the straight-line approach and of the lift.
         grip_force: N per finger.
-        video_dir: write an MP4/GIF of the episode into this folder (None: no video).
     """
 
-    seed: int = 0
-    object_split: str = "test"
-    num_objects: int = 3
-    query: str = "color"
-    search: str = "ucb"
-    budget: int = 50
-    use_mask: bool = True
-    model: str | None = None
     pregrasp_offset: float = 0.10
     lift_height: float = 0.20
     approach_speed: float = 0.10
     grip_force: float = 60.0
+
+    def __post_init__(self) -> None:
+        for name in ("pregrasp_offset", "lift_height", "approach_speed", "grip_force"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0):
+                raise ConfigError(f"ExecutionConfig.{name}: expected a number > 0, found {v!r}")
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """One episode: the scene, what is asked for, how the grasp is planned and how it is executed.
+
+    Attributes:
+        seed: scene, query and search seed; the same seed gives the same episode.
+        query: ``"color"`` (the colour of a visible object drawn by the seed), or any
+            :meth:`rtg.detect.Query.parse` text: ``"largest"``, ``"smallest"``, ``"nearest"`` (to the camera),
+            ``"color=<name>"``, ``"color=<name>,smallest"``.
+        use_mask: search inside the target's mask (True) or over the whole table (False, ``--no-mask``).
+        video_dir: write an MP4/GIF of the episode into this folder (None: no video).
+        sim: the scene (:class:`rtg.sim.SimConfig`: object split, number of objects, camera).
+        planner: discovery, network and grasp search (:class:`rtg.planning.PlannerConfig`).
+        execution: reach and grasp execution (:class:`ExecutionConfig`).
+    """
+
+    seed: int = 0
+    query: str = RANDOM_COLOR_QUERY
+    use_mask: bool = True
     video_dir: str | None = None
+    sim: SimConfig = SimConfig()
+    planner: PlannerConfig = PlannerConfig()
+    execution: ExecutionConfig = ExecutionConfig()
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ConfigError(f"EpisodeConfig.seed: expected an int >= 0, found {self.seed!r}")
-        if self.search not in SEARCHES:
-            raise ConfigError(f"EpisodeConfig.search: expected one of {SEARCHES}, found {self.search!r}")
-        kind = self.query.split("=", 1)[0]
-        if kind not in QUERY_KINDS:
-            raise ConfigError(
-                f"EpisodeConfig.query: expected one of {QUERY_KINDS} or 'color=<name>', found {self.query!r}"
-            )
-        if kind == "color" and "=" in self.query:
-            from rtg.colors import COLOR_NAMES
+        if not isinstance(self.query, str):
+            raise ConfigError(f"EpisodeConfig.query: expected a string, found {type(self.query).__name__}")
+        if self.query != RANDOM_COLOR_QUERY:
+            from rtg.detect.query import Query
 
-            name = self.query.split("=", 1)[1]
-            if name not in COLOR_NAMES:
-                raise ConfigError(f"EpisodeConfig.query: unknown colour {name!r}; expected one of {COLOR_NAMES}")
-        if not isinstance(self.budget, int) or self.budget < 1:
-            raise ConfigError(f"EpisodeConfig.budget: expected an int >= 1, found {self.budget!r}")
-        for name in ("pregrasp_offset", "lift_height", "approach_speed", "grip_force"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"EpisodeConfig.{name}: expected > 0, found {getattr(self, name)!r}")
-        if not isinstance(self.num_objects, int) or self.num_objects < 0:
-            raise ConfigError(f"EpisodeConfig.num_objects: expected an int >= 0, found {self.num_objects!r}")
+            try:
+                Query.parse(self.query)
+            except ConfigError as exc:
+                raise ConfigError(f"EpisodeConfig.query: expected {RANDOM_COLOR_QUERY!r} or a query; {exc}") from None
+        for name, cls in (("sim", SimConfig), ("planner", PlannerConfig), ("execution", ExecutionConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"EpisodeConfig.{name}: expected a {cls.__name__}, found "
+                                  f"{type(getattr(self, name)).__name__}")
 
 
 @dataclass
@@ -85,7 +92,8 @@ class EpisodeResult:
         reached: the TCP ended within 1 cm / 5° of the pre-grasp pose without touching table or objects.
         grasped: the target is >= 10 cm above the table and held after 2 s.
         attempted: per stage, whether it ran (a failed stage ends the episode).
-        failed_stage: the first stage that failed (None on success).
+        failed_stage: the first stage that failed, one of :data:`STAGES` (None on success): a scene that could
+            not be built counts as ``discovered``, a grasp that could not be planned as ``grasped``.
         reason: why it failed, in words.
         target: ground-truth target (name, colour, id) or None.
         query: the query asked.

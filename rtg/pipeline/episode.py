@@ -1,9 +1,10 @@
-"""One reach-to-grasp episode, stage by stage: the only place that knows the order of the stages.
+"""One reach-to-grasp episode, stage by stage.
 
-scene (seeded) → capture → discover + select the queried object → GQ-CNN + search inside its mask →
-6-D grasp pose and pre-grasp pose → iLQR-optimised impedance-DMP reach avoiding the other objects →
-approach, close, lift, hold → :class:`EpisodeResult`. A failed stage ends the episode with its reason;
-an exception inside a stage is reported as that stage's failure, never raised out of the run.
+scene (seeded) → capture → :class:`rtg.planning.Planner` (discover + select the queried object → GQ-CNN +
+search inside its mask → grasp) → IoU of the selected object against ground truth → 6-D grasp pose and
+pre-grasp pose → iLQR-optimised impedance-DMP reach avoiding the other objects → approach, close, lift, hold →
+:class:`EpisodeResult`. A failed stage ends the episode with its reason; an exception inside a stage is reported
+as that stage's failure, never raised out of the run.
 """
 
 from __future__ import annotations
@@ -12,18 +13,14 @@ import logging
 import time
 import traceback
 from contextlib import contextmanager
-from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from rtg.errors import RtgError
-from rtg.pipeline.config import EpisodeConfig, EpisodeResult
+from rtg.pipeline.config import RANDOM_COLOR_QUERY, EpisodeConfig, EpisodeResult
 
-__all__ = [
-    "run_episode", "ground_truth_target", "reach_and_grasp", "StageFailed", "obstacles_from_detections",
-    "query_from_string",
-]
+__all__ = ["run_episode", "ground_truth_target", "reach_and_grasp", "StageFailed", "obstacles_from_detections"]
 
 _log = logging.getLogger(__name__)
 
@@ -63,44 +60,33 @@ def _metric_area(mask: np.ndarray, depth: np.ndarray, fx: float) -> float:
 def ground_truth_target(obs, query: str, rng: np.random.Generator) -> tuple[object | None, str]:
     """The object a query refers to, from ground truth, and the query string actually asked.
 
-    ``"color"`` draws one visible object with ``rng`` and asks for its colour; ``"color=<name>"`` asks for
-    that colour (None when no object has it); ``"largest"`` / ``"smallest"`` compare visible metric area;
-    ``"nearest"`` the distance of the visible surface's median point to the camera.
+    ``"color"`` draws one visible object with ``rng`` and asks for its colour (``"color=<name>"``); any other
+    query is read by :meth:`rtg.detect.Query.parse` and applied to the visible objects as
+    :func:`rtg.detect.select` applies it to detections: the colour filters (None when no visible object has
+    it), then ``largest`` / ``smallest`` compare visible metric area (the default: largest) and ``nearest`` the
+    distance of the visible surface's median point to the camera.
     """
+    from rtg.detect.query import Query
+
     visible = [o for o in obs.objects if int((obs.seg == o.id).sum()) >= MIN_VISIBLE_PX]
     if not visible:
         return None, query
-    kind = query.split("=", 1)[0]
-    if kind == "color":
-        if "=" in query:
-            name = query.split("=", 1)[1]
-            hits = [o for o in visible if o.color == name]
-            return (hits[0] if hits else None), query
+    if query == RANDOM_COLOR_QUERY:
         o = visible[int(rng.integers(len(visible)))]
         return o, f"color={o.color}"
+    q = Query.parse(query)
+    if q.color is not None:
+        visible = [o for o in visible if o.color == q.color]
+        if not visible:
+            return None, query
+    if len(visible) == 1:
+        return visible[0], query
+    if q.nearest:
+        dists = [float(np.linalg.norm(np.median(_camera_points(obs, obs.seg == o.id), axis=0))) for o in visible]
+        return visible[int(np.argmin(dists))], query
     fx = float(obs.K[0, 0])
-    if kind in ("largest", "smallest"):
-        areas = [_metric_area(obs.seg == o.id, obs.depth, fx) for o in visible]
-        i = int(np.argmax(areas)) if kind == "largest" else int(np.argmin(areas))
-        return visible[i], query
-    from rtg.grasp import backproject
-
-    dists = []
-    for o in visible:
-        v, u = np.nonzero(obs.seg == o.id)
-        pts = backproject(np.c_[u, v], obs.depth[v, u].astype(np.float64), obs.K)
-        dists.append(float(np.linalg.norm(np.median(pts, axis=0))))
-    return visible[int(np.argmin(dists))], query
-
-
-def query_from_string(q: str):
-    """``"color=<name>"`` / ``"largest"`` / ``"smallest"`` / ``"nearest"`` → :class:`rtg.detect.Query`."""
-    from rtg.detect import Query
-
-    kind = q.split("=", 1)[0]
-    if kind == "color":
-        return Query(color=q.split("=", 1)[1])
-    return Query(**{kind: True})
+    areas = [_metric_area(obs.seg == o.id, obs.depth, fx) for o in visible]
+    return visible[int(np.argmin(areas)) if q.smallest else int(np.argmax(areas))], query
 
 
 def obstacles_from_detections(detections, target, obs):
@@ -126,22 +112,23 @@ def run_episode(config: EpisodeConfig, *, model=None, discovery=None) -> Episode
 
     Args:
         config: the episode.
-        model: a loaded ``rtg.grasp_net.QualityModel`` (None: load ``config.model`` or the shipped one).
-        discovery: a ``rtg.detect.GrabCutDiscovery`` (None: default settings).
+        model: a loaded ``rtg.grasp_net.QualityModel`` (None: load ``config.planner.model`` or the shipped one).
+        discovery: a ``rtg.detect.GrabCutDiscovery`` (None: one built from ``config.planner.discovery``).
 
     Returns:
         :class:`EpisodeResult`.
     """
-    from rtg.sim import SimConfig, World
+    from rtg.sim import World
 
-    res = EpisodeResult(seed=config.seed, num_objects=config.num_objects)
+    res = EpisodeResult(seed=config.seed, num_objects=config.sim.num_objects)
     timings = res.timings
     t_start = time.perf_counter()
     world = None
     recorder = None
     try:
+        res.attempted["discovered"] = True  # a scene that cannot be built fails discovery
         with _timed(timings, "setup"):
-            world = World(SimConfig(num_objects=config.num_objects, object_split=config.object_split))
+            world = World(config.sim)
             obs = world.reset(seed=config.seed)
         if config.video_dir is not None:
             from rtg.eval.video import VideoRecorder, draw_detection_and_grasp
@@ -175,62 +162,49 @@ def _current_stage(res: EpisodeResult) -> str:
         return "grasped"
     if res.attempted["reached"]:
         return "reached"
-    if res.discovered:
-        return "planned"
-    return "discovered" if res.attempted["discovered"] else "setup"
+    return "grasped" if res.discovered else "discovered"
 
 
 def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, discovery, recorder=None) -> None:
-    from rtg.detect import GrabCutDiscovery, mask_iou, select
-    from rtg.errors import DetectionFailed
+    from rtg.detect import Query, mask_iou
+    from rtg.planning import Planner
 
     rng = np.random.default_rng([config.seed, 7])
     timings = res.timings
+    planner = Planner(config.planner, model=model, discovery=discovery)
 
-    # ---- discovery
-    res.attempted["discovered"] = True
+    # ---- discovery and grasp planning: the planner, on the camera's images
     target, query = ground_truth_target(obs, config.query, rng)
     res.query = query
-    if target is not None:
-        res.target = {"id": target.id, "name": target.name, "color": target.color}
-    with _timed(timings, "discover"):
-        discovery = discovery or GrabCutDiscovery()
-        detections = discovery.discover(obs.rgb, obs.depth, obs.K, rng=rng)
-        if target is None:
-            what = "the table is empty" if not obs.objects else f"no object in the scene matches {query!r}"
-            raise StageFailed("discovered", f"{what} ({len(detections)} detection(s))")
-        try:
-            det = select(detections, query_from_string(query), K=obs.K)
-        except DetectionFailed as exc:
-            raise StageFailed("discovered", f"no detection matches {query!r}: {exc}") from exc
-    res.iou = float(mask_iou(det.mask, obs.seg == target.id))
+    if target is None:
+        with _timed(timings, "discover"):
+            located = planner.locate(obs.depth, obs.K, obs.rgb, rng=rng)
+        what = "the table is empty" if not obs.objects else f"no object in the scene matches {query!r}"
+        raise StageFailed("discovered", f"{what} ({len(located.detections)} detection(s))")
+    res.target = {"id": target.id, "name": target.name, "color": target.color}
+    region = None if config.use_mask else _table_region(obs)
+    plan = planner.plan(obs.depth, obs.K, obs.rgb, query=Query.parse(query), rng=rng, region=region)
+    for stage, keys in (("discover", ("validate", "discover", "select")), ("load_model", ("model",)),
+                        ("plan", ("search", "pose"))):
+        timings[stage] = timings.get(stage, 0.0) + sum(plan.timings.get(k, 0.0) for k in keys)
+    if plan.detection is None:
+        raise StageFailed("discovered", f"no detection matches {query!r}: {plan.reason}")
+    res.iou = float(mask_iou(plan.detection.mask, obs.seg == target.id))
     res.discovered = res.iou >= 0.5
     if not res.discovered:
         raise StageFailed("discovered", f"selected detection has IoU {res.iou:.2f} < 0.5 with the target")
-
-    # ---- grasp planning
-    with _timed(timings, "load_model"):
-        if model is None:
-            from rtg.grasp_net import QualityModel
-
-            model = QualityModel.load(config.model)
-    with _timed(timings, "plan"):
-        from rtg.bo_search.grasp_search import plan_grasp
-
-        mask = det.mask if config.use_mask else _table_region(obs)
-        try:
-            plan = plan_grasp(obs.depth, mask, partial(model.predict, obs.depth), method=config.search,
-                              budget=config.budget, rng=rng, K=obs.K)
-        except RtgError as exc:
-            raise StageFailed("planned", f"grasp planning failed: {exc}") from exc
-    res.grasp = [float(x) for x in plan.grasp]
+    if plan.grasp is None:
+        res.attempted["grasped"] = True
+        raise StageFailed("grasped", f"grasp planning failed: {plan.reason}")
+    grasp = np.array([plan.grasp.u, plan.grasp.v, plan.grasp.z, plan.grasp.theta])
+    res.grasp = [float(x) for x in grasp]
     if recorder is not None:
         from rtg.eval.video import draw_detection_and_grasp
 
-        recorder.add_title(draw_detection_and_grasp(obs.rgb, det.mask, plan.grasp, obs.K))
+        recorder.add_title(draw_detection_and_grasp(obs.rgb, plan.detection.mask, grasp, obs.K))
     res.quality = float(plan.quality)
-    res.quality_evaluations = int(np.sum(plan.inside))
-    reach_and_grasp(config, world, obs, plan.grasp, obstacles_from_detections(detections, det, obs),
+    res.quality_evaluations = plan.evaluations
+    reach_and_grasp(config, world, obs, grasp, obstacles_from_detections(plan.detections, plan.detection, obs),
                     world.object_ids[target.id], res)
 
 
@@ -255,7 +229,8 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
     _, q_home = world.robot.tcp_pose()
     quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
     position = np.asarray(pose.position, float)
-    quat, pre, tilt = reachable_approach(world.robot, position, quat, config.pregrasp_offset)
+    ex_cfg = config.execution
+    quat, pre, tilt = reachable_approach(world.robot, position, quat, ex_cfg.pregrasp_offset)
     res.pose = {"position": position.tolist(), "quaternion": quat.tolist(), "pregrasp": pre.tolist(),
                 "approach_tilt": tilt}
 
@@ -288,8 +263,8 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
     # ---- grasping
     res.attempted["grasped"] = True
     with _timed(timings, "grasp"):
-        g = execute_grasp(world, position, quat, target_body, lift_height=config.lift_height,
-                          speed=config.approach_speed, force=config.grip_force)
+        g = execute_grasp(world, position, quat, target_body, lift_height=ex_cfg.lift_height,
+                          speed=ex_cfg.approach_speed, force=ex_cfg.grip_force)
     res.grasped = g.grasped
     if not g.grasped:
         if g.closed_width < 0.002:
@@ -299,15 +274,19 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
         )
 
 
-def _world_points(obs, mask: np.ndarray) -> np.ndarray:
-    """(N, 3) world points of the mask's pixels with a valid depth."""
+def _camera_points(obs, mask: np.ndarray) -> np.ndarray:
+    """(N, 3) camera-frame points of the mask's pixels with a valid depth, metres."""
     from rtg.grasp import backproject
 
     v, u = np.nonzero(mask)
     z = obs.depth[v, u].astype(np.float64)
     ok = np.isfinite(z) & (z > 0)
-    pc = backproject(np.c_[u[ok], v[ok]], z[ok], obs.K)
-    return pc @ obs.T_world_cam[:3, :3].T + obs.T_world_cam[:3, 3]
+    return backproject(np.c_[u[ok], v[ok]], z[ok], obs.K)
+
+
+def _world_points(obs, mask: np.ndarray) -> np.ndarray:
+    """(N, 3) world points of the mask's pixels with a valid depth, metres."""
+    return _camera_points(obs, mask) @ obs.T_world_cam[:3, :3].T + obs.T_world_cam[:3, 3]
 
 
 def _table_region(obs) -> np.ndarray:

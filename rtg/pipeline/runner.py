@@ -6,7 +6,6 @@ the episodes in flight, and ``resume=True`` skips the seeds already recorded the
 
 from __future__ import annotations
 
-import functools
 import json
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -14,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from rtg.bo_search.grasp_search import SEARCH_METHODS
 from rtg.errors import ConfigError
 from rtg.eval import summarize_rate
-from rtg.pipeline.config import SEARCHES, STAGES, EpisodeConfig
+from rtg.pipeline.config import STAGES, EpisodeConfig
 
 __all__ = ["EpisodesConfig", "episode_configs", "run_episodes", "summarize", "markdown_report"]
 
@@ -31,7 +31,8 @@ class EpisodesConfig:
         object_split: object set.
         min_objects, max_objects: objects per scene, drawn per episode from the episode's seed.
         searches: grasp searches to compare on the same scenes (each scene runs once per search).
-        base: the other episode settings (budget, query, use_mask, model, ...).
+        base: the other episode settings (query, use_mask, the planner's budget and model, ...); its
+            ``sim.num_objects``, ``sim.object_split`` and ``planner.search`` are set per episode.
     """
 
     n: int = 48
@@ -50,10 +51,10 @@ class EpisodesConfig:
                 f"EpisodesConfig.min_objects/max_objects: expected 0 <= min <= max, found "
                 f"{self.min_objects}, {self.max_objects}"
             )
-        bad = [s for s in self.searches if s not in SEARCHES]
+        bad = [s for s in self.searches if s not in SEARCH_METHODS]
         if bad or not self.searches:
             raise ConfigError(
-                f"EpisodesConfig.searches: expected a non-empty subset of {SEARCHES}, found {self.searches}"
+                f"EpisodesConfig.searches: expected a non-empty subset of {SEARCH_METHODS}, found {self.searches}"
             )
 
 
@@ -64,23 +65,18 @@ def episode_configs(cfg: EpisodesConfig) -> list[EpisodeConfig]:
         seed = cfg.seed + i
         k = int(np.random.default_rng([seed, 99]).integers(cfg.min_objects, cfg.max_objects + 1))
         for s in cfg.searches:
-            out.append(replace(cfg.base, seed=seed, num_objects=k, object_split=cfg.object_split, search=s))
+            sim = replace(cfg.base.sim, num_objects=k, object_split=cfg.object_split)
+            out.append(replace(cfg.base, seed=seed, sim=sim, planner=replace(cfg.base.planner, search=s)))
     return out
-
-
-@functools.lru_cache(maxsize=2)
-def _model(path: str | None):
-    from rtg.grasp_net import QualityModel
-
-    return QualityModel.load(path)
 
 
 def _run_one(config: EpisodeConfig) -> dict[str, Any]:
     """Top-level job for the executors: one episode → its JSON record (model loaded once per process)."""
     from rtg.pipeline.episode import run_episode
+    from rtg.planning.scoring import resolve_model
 
-    r = run_episode(config, model=_model(config.model)).to_dict()
-    r["search"] = config.search
+    r = run_episode(config, model=resolve_model(config.planner.model)).to_dict()
+    r["search"] = config.planner.search
     r["use_mask"] = config.use_mask
     return r
 
@@ -176,7 +172,7 @@ def run_episodes(
         elif log_path.exists():
             log_path.unlink()
         log = log_path.open("a")
-    todo = [j for j in jobs if (j.seed, j.search) not in done]
+    todo = [j for j in jobs if (j.seed, j.planner.search) not in done]
     ex = make_executor(backend, workers=workers)
     try:
         bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="episodes", disable=not progress)
@@ -191,7 +187,7 @@ def run_episodes(
         ex.close()
         if log is not None:
             log.close()
-    records = [done[(j.seed, j.search)] for j in jobs]
+    records = [done[(j.seed, j.planner.search)] for j in jobs]
     by_search = {s: summarize([r for r in records if r["search"] == s]) for s in cfg.searches}
     first = by_search[cfg.searches[0]]
     report = {**first, "by_search": by_search, "episodes": records,

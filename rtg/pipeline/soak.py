@@ -57,14 +57,16 @@ def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
 
     from rtg.grasp_net import QualityModel
     from rtg.pipeline.episode import run_episode
+    from rtg.planning import PlannerConfig
+    from rtg.sim import SimConfig
 
     model = QualityModel.load()
     marks, crashes, max_client = [], 0, 0
     t0 = time.perf_counter()
     grasped = 0
     for i in tqdm(range(cfg.n), desc="soak", disable=not progress):
-        ec = EpisodeConfig(seed=cfg.seed + i, num_objects=cfg.num_objects, budget=cfg.budget, search=cfg.search,
-                           object_split=cfg.object_split)
+        ec = EpisodeConfig(seed=cfg.seed + i, sim=SimConfig(num_objects=cfg.num_objects, object_split=cfg.object_split),
+                           planner=PlannerConfig(search=cfg.search, budget=cfg.budget))
         try:
             grasped += int(run_episode(ec, model=model).grasped)
         except Exception:  # noqa: BLE001 - run_episode must never raise; count it and go on

@@ -11,28 +11,22 @@ The network's crop is scaled with the camera's focal length (see :mod:`rtg.plann
 from __future__ import annotations
 
 from rtg.planning.io import Intrinsics, check_intrinsics_for_image, load_color, load_depth, load_intrinsics
-from rtg.planning.plan import (
-    SEARCH_METHODS,
-    LoadedImages,
-    PlanConfig,
-    PlanResult,
-    crop_size_for,
-    load_inputs,
-    make_quality_fn,
-    plan,
-    plan_files,
-)
+from rtg.planning.plan import LoadedImages, load_inputs, plan, plan_files
+from rtg.planning.planner import Located, Planner, PlannerConfig, PlanResult
+from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
 
 __all__ = [
     "plan",
     "plan_files",
     "load_inputs",
     "LoadedImages",
-    "PlanConfig",
+    "Planner",
+    "PlannerConfig",
     "PlanResult",
+    "Located",
     "crop_size_for",
     "make_quality_fn",
-    "SEARCH_METHODS",
+    "resolve_model",
     "Intrinsics",
     "load_depth",
     "load_color",

@@ -21,7 +21,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from rtg.planning.plan import PlanResult
+from rtg.planning.planner import PlanResult
 
 __all__ = ["false_color_depth", "draw_plan", "save_plan_image"]
 

@@ -89,3 +89,21 @@ def test_query_validation():
     with pytest.raises(ConfigError, match="Query.index"):
         Query(index=1.5)
     assert Query(color="Red").color == "red"
+
+
+def test_query_parse_is_the_one_grammar() -> None:
+    from rtg.errors import ConfigError
+
+    assert Query.parse("largest") == Query(largest=True)
+    assert Query.parse("nearest") == Query(nearest=True)
+    assert Query.parse("") == Query()
+    assert Query.parse("color=Red") == Query(color="red") == Query.parse("red") == Query.parse(" RED ")
+    assert Query.parse("color=blue,smallest") == Query(color="blue", smallest=True)
+    with pytest.raises(ConfigError, match="largest, smallest"):
+        Query.parse("largest,smallest")
+    with pytest.raises(ConfigError, match="color"):
+        Query.parse("color=mauve")
+    with pytest.raises(ConfigError, match="biggest"):
+        Query.parse("biggest")
+    with pytest.raises(ConfigError, match="string"):
+        Query.parse(3)  # type: ignore[arg-type]

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from rtg.pipeline import STAGES, EpisodeConfig, run_episode
-from rtg.pipeline.config import EpisodeResult
+from rtg.pipeline.config import EpisodeResult, ExecutionConfig
 from rtg.pipeline.runner import EpisodesConfig, episode_configs, markdown_report, run_episodes, summarize
+from rtg.planning import PlannerConfig
+from rtg.sim import SimConfig
 
 
 @pytest.fixture(scope="module")
@@ -28,12 +30,12 @@ def _consistent(r: EpisodeResult) -> None:
     if r.success:
         assert r.failed_stage is None and r.reason is None
     else:
-        assert r.failed_stage is not None and r.reason
+        assert r.failed_stage in STAGES and r.reason
     assert r.timings["total"] > 0
 
 
 def test_episode_is_deterministic_and_consistent(model):
-    cfg = EpisodeConfig(seed=1, num_objects=2, budget=20)
+    cfg = EpisodeConfig(seed=1, sim=SimConfig(num_objects=2), planner=PlannerConfig(budget=20))
     a = run_episode(cfg, model=model)
     b = run_episode(cfg, model=model)
     _consistent(a)
@@ -48,7 +50,7 @@ def test_episode_is_deterministic_and_consistent(model):
 def test_planned_grasp_lies_on_the_target(model):
     from rtg.sim import SimConfig, World
 
-    cfg = EpisodeConfig(seed=4, num_objects=3, budget=20)
+    cfg = EpisodeConfig(seed=4, sim=SimConfig(num_objects=3), planner=PlannerConfig(budget=20))
     r = run_episode(cfg, model=model)
     assert r.grasp is not None, r.reason
     with World(SimConfig(num_objects=3, object_split="test")) as w:
@@ -58,7 +60,7 @@ def test_planned_grasp_lies_on_the_target(model):
 
 
 def test_empty_table_fails_discovery_cleanly(model):
-    r = run_episode(EpisodeConfig(seed=0, num_objects=0), model=model)
+    r = run_episode(EpisodeConfig(seed=0, sim=SimConfig(num_objects=0)), model=model)
     _consistent(r)
     assert r.failed_stage == "discovered" and not r.attempted["reached"]
     assert "empty" in r.reason
@@ -72,7 +74,7 @@ def test_query_that_matches_nothing(model):
     with World(SimConfig(num_objects=1, object_split="test")) as w:
         present = {o.color for o in w.reset(seed=2).objects}
     absent = next(c for c in COLOR_NAMES if c not in present)
-    r = run_episode(EpisodeConfig(seed=2, num_objects=1, query=f"color={absent}"), model=model)
+    r = run_episode(EpisodeConfig(seed=2, sim=SimConfig(num_objects=1), query=f"color={absent}"), model=model)
     _consistent(r)
     assert r.failed_stage == "discovered" and absent in r.reason
 
@@ -96,9 +98,9 @@ def test_unreachable_grasp_reports_the_reach_stage():
 def test_runner_summary_resume_and_report(tmp_path, model, monkeypatch):
     import rtg.pipeline.runner as runner
 
-    monkeypatch.setattr(runner, "_model", lambda path: model)
+    monkeypatch.setattr("rtg.planning.scoring.resolve_model", lambda path: model)
     cfg = EpisodesConfig(n=2, seed=10, min_objects=0, max_objects=1, searches=("random",),
-                         base=EpisodeConfig(budget=5))
+                         base=EpisodeConfig(planner=PlannerConfig(budget=5)))
     rep = run_episodes(cfg, tmp_path, progress=False)
     assert rep["n"] == 2 and len(rep["episodes"]) == 2
     for s in STAGES:
@@ -121,9 +123,9 @@ def test_runner_summary_resume_and_report(tmp_path, model, monkeypatch):
 def test_episode_configs_compare_searches_on_the_same_scenes():
     cfgs = episode_configs(EpisodesConfig(n=3, seed=5, searches=("ucb", "random")))
     assert [c.seed for c in cfgs] == [5, 5, 6, 6, 7, 7]
-    assert [c.search for c in cfgs] == ["ucb", "random"] * 3
-    assert cfgs[0].num_objects == cfgs[1].num_objects
-    assert all(1 <= c.num_objects <= 4 for c in cfgs)
+    assert [c.planner.search for c in cfgs] == ["ucb", "random"] * 3
+    assert cfgs[0].sim.num_objects == cfgs[1].sim.num_objects
+    assert all(1 <= c.sim.num_objects <= 4 for c in cfgs)
 
 
 def test_summarize_counts_attempted_separately():
@@ -147,11 +149,15 @@ def test_bad_episode_config():
     from rtg.errors import ConfigError
 
     with pytest.raises(ConfigError, match="search"):
-        EpisodeConfig(search="grid")
-    with pytest.raises(ConfigError, match="colour"):
+        PlannerConfig(search="grid")
+    with pytest.raises(ConfigError, match="color"):
         EpisodeConfig(query="color=chartreuse")
+    with pytest.raises(ConfigError, match="planner"):
+        EpisodeConfig(planner="ucb")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="budget"):
-        EpisodeConfig(budget=0)
+        PlannerConfig(budget=0)
+    with pytest.raises(ConfigError, match="grip_force"):
+        ExecutionConfig(grip_force=0.0)
 
 
 def test_demo_and_episodes_cli_run_end_to_end(tmp_path, capsys):

@@ -115,18 +115,3 @@ def test_picture_draws_mask_jaw_and_centre(scene, model) -> None:
     fc = false_color_depth(depth)
     assert (fc[450:] == 0).all() and fc[:400].std() > 0
     assert draw_plan(res, depth, None).shape == (480, 640, 3)
-
-
-def test_parse_query() -> None:
-    from rtg._cli.plan import parse_query
-    from rtg.detect.query import Query
-    from rtg.errors import ConfigError
-
-    assert parse_query("largest") == Query(largest=True)
-    assert parse_query("nearest") == Query(nearest=True)
-    assert parse_query("color=Red") == Query(color="red") == parse_query("red")
-    assert parse_query("color=blue,smallest") == Query(color="blue", smallest=True)
-    with pytest.raises(ConfigError, match="largest, smallest"):
-        parse_query("largest,smallest")
-    with pytest.raises(ConfigError, match="color"):
-        parse_query("color=mauve")

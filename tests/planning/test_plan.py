@@ -14,7 +14,7 @@ from rtg.detect.query import Query
 from rtg.errors import AssetError, ConfigError, InputError
 from rtg.grasp.crop import extract_crops
 from rtg.grasp.geometry import backproject, pose_to_image_grasp
-from rtg.planning import PlanConfig, crop_size_for, make_quality_fn, plan, plan_files
+from rtg.planning import PlannerConfig, crop_size_for, make_quality_fn, plan, plan_files
 from tests.planning.test_io import _write_all_formats
 
 
@@ -182,7 +182,7 @@ def test_crop_size_for_other_cameras() -> None:
     assert crop_size_for(K(262.5)) == 48
     assert crop_size_for(K(1050)) == 192
     assert crop_size_for(K(615.0)) == round(96 * 615 / 525)  # RealSense D435 at 640x480
-    assert crop_size_for(K(600), PlanConfig(train_fx=600.0)) == 96
+    assert crop_size_for(K(600), train_fx=600.0) == 96
     with pytest.raises(InputError, match=r"fx=150.*expected fx >= 17\d"):
         crop_size_for(K(150))
     with pytest.raises(InputError, match="square pixels"):
@@ -230,4 +230,4 @@ def test_bad_arguments_raise(scene, model) -> None:
     with pytest.raises(ConfigError, match="budget"):
         plan(scene.depth, scene.K, budget=0, model=model)
     with pytest.raises(ConfigError, match="gripper_width"):
-        PlanConfig(gripper_width=0.2)
+        PlannerConfig(gripper_width=0.2)

@@ -1,0 +1,410 @@
+"""The planner: the one path from an RGB-D image to a 6-D grasp — discover → select → score → search → pose.
+
+```python
+from rtg.detect import Query
+from rtg.planning import Planner, PlannerConfig
+
+planner = Planner(PlannerConfig(search="ucb", budget=50))   # holds the GQ-CNN (loaded on first use)
+result = planner.plan(depth, K, color=rgb, query=Query.parse("color=red"), rng=0)
+if result.ok:
+    result.grasp            # ImageGrasp (u, v, z, θ)
+    result.pose_camera      # GripperPose in the camera frame (approach along the optical axis)
+else:
+    result.reason           # why there is no grasp (empty table, no match, no valid depth, ...)
+```
+
+:meth:`Planner.locate` is the first half (discover + select) for callers that choose the grasp themselves (the
+gymnasium environment). :func:`rtg.pipeline.run_episode`, ``rtg/ReachToGrasp-v0``, :func:`rtg.planning.plan`
+and ``rtg plan`` all go through this class. How the network's crop follows other cameras is described in
+:mod:`rtg.planning.scoring`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspSearchConfig, plan_grasp
+from rtg.detect.discovery import DiscoveryConfig, GrabCutDiscovery
+from rtg.detect.query import Query, select
+from rtg.detect.types import Detection
+from rtg.errors import ConfigError, DetectionError, DetectionFailed, InputError, SearchError
+from rtg.grasp.geometry import check_intrinsics, image_grasp_to_pose
+from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp
+from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
+
+__all__ = ["PlannerConfig", "Planner", "PlanResult", "Located"]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of :class:`Planner`.
+
+    Attributes:
+        search: grasp search method, one of :data:`rtg.bo_search.SEARCH_METHODS` (``ucb`` GP-UCB, ``ei``
+            expected improvement, ``random`` Monte-Carlo, ``cem`` cross-entropy).
+        budget: grasps tried by the search (quality evaluations plus rejected points outside the mask).
+        model: GQ-CNN checkpoint file or training run folder; None: the shipped checkpoint.
+        gripper_width: jaw opening of the gripper the network was trained for, metres (stored in the pose
+            and used for the drawn jaw line).
+        train_fx: focal length of the network's training camera, pixels.
+        train_crop_size: side of the network's full-resolution training crop, pixels (Dex-Net: 96).
+        max_pixel_aspect_error: largest accepted |fx / fy − 1| (the crop is scaled by fx).
+        discovery: settings of :class:`rtg.detect.GrabCutDiscovery`.
+        grasp_search: settings of :func:`rtg.bo_search.plan_grasp`.
+    """
+
+    search: str = "ucb"
+    budget: int = 50
+    model: str | None = None
+    gripper_width: float = PANDA_MAX_WIDTH
+    train_fx: float = 525.0
+    train_crop_size: int = 96
+    max_pixel_aspect_error: float = 0.05
+    discovery: DiscoveryConfig = DiscoveryConfig()
+    grasp_search: GraspSearchConfig = GraspSearchConfig()
+
+    def __post_init__(self) -> None:
+        if self.search not in SEARCH_METHODS:
+            raise ConfigError(f"PlannerConfig.search: expected one of {', '.join(SEARCH_METHODS)}, found "
+                              f"{self.search!r}")
+        if not (isinstance(self.budget, (int, np.integer)) and not isinstance(self.budget, bool) and self.budget >= 1):
+            raise ConfigError(f"PlannerConfig.budget: expected an int >= 1, found {self.budget!r}")
+        if self.model is not None and not isinstance(self.model, str):
+            raise ConfigError(f"PlannerConfig.model: expected None or a checkpoint path string, found "
+                              f"{type(self.model).__name__}")
+        if not (isinstance(self.gripper_width, (int, float)) and 0 < self.gripper_width <= PANDA_MAX_WIDTH):
+            raise ConfigError(f"PlannerConfig.gripper_width: expected in (0, {PANDA_MAX_WIDTH}] m, found "
+                              f"{self.gripper_width!r}")
+        if not (isinstance(self.train_fx, (int, float)) and np.isfinite(self.train_fx) and self.train_fx > 0):
+            raise ConfigError(f"PlannerConfig.train_fx: expected a positive focal length in pixels, found "
+                              f"{self.train_fx!r}")
+        if not (isinstance(self.train_crop_size, int) and not isinstance(self.train_crop_size, bool)
+                and self.train_crop_size >= 2):
+            raise ConfigError(f"PlannerConfig.train_crop_size: expected an int >= 2 pixels, found "
+                              f"{self.train_crop_size!r}")
+        if not (isinstance(self.max_pixel_aspect_error, (int, float)) and 0 <= self.max_pixel_aspect_error < 1):
+            raise ConfigError(f"PlannerConfig.max_pixel_aspect_error: expected in [0, 1), found "
+                              f"{self.max_pixel_aspect_error!r}")
+        if not isinstance(self.discovery, DiscoveryConfig):
+            raise ConfigError(f"PlannerConfig.discovery: expected a DiscoveryConfig, found "
+                              f"{type(self.discovery).__name__}")
+        if not isinstance(self.grasp_search, GraspSearchConfig):
+            raise ConfigError(f"PlannerConfig.grasp_search: expected a GraspSearchConfig, found "
+                              f"{type(self.grasp_search).__name__}")
+
+
+@dataclass(frozen=True, eq=False)
+class Located:
+    """What :meth:`Planner.locate` found: the objects and the queried one.
+
+    Attributes:
+        detections: every object discovered, left to right.
+        target: the selected detection; None when discovery failed or nothing matched the query.
+        reason: why there is no target (None when there is one).
+        query: the query's description.
+        timings: seconds per stage run: ``validate``, ``discover``, ``select``.
+    """
+
+    detections: list[Detection]
+    target: Detection | None
+    reason: str | None
+    query: str
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """What :meth:`Planner.plan` found.
+
+    Attributes:
+        grasp: the best image grasp (u px column, v px row, z m along the optical axis, θ rad in
+            [−π/2, π/2)), in the input image's pixels; None when there is no grasp.
+        quality: the GQ-CNN's success probability of ``grasp`` in [0, 1]; None without a grasp.
+        pose_camera: the 6-D Panda TCP pose of ``grasp`` in the camera frame (OpenCV axes, metres; +z
+            approach along the optical axis, +y jaw axis), width = the gripper opening; None without a grasp.
+        detection: the selected target (mask, bbox, area_px, ...); None when no object was selected.
+        detections: every object discovered, left to right.
+        timings: seconds per stage: ``load`` (files only), ``validate``, ``model``, ``discover``, ``select``,
+            ``search``, ``pose``, ``total`` (the sum of the stages run).
+        reason: why there is no grasp (None when there is one).
+        K: (3, 3) float64 intrinsics used, pixels.
+        crop_size: full-resolution crop side used for the network, pixels (:mod:`rtg.planning.scoring`).
+        jaw_width_px: the jaw opening at the grasp depth in pixels (``gripper_width · fx / z``); None
+            without a grasp.
+        search: the :class:`rtg.bo_search.GraspPlan` (every grasp tried); None when the search did not run.
+        query: the query's description.
+    """
+
+    grasp: ImageGrasp | None
+    quality: float | None
+    pose_camera: GripperPose | None
+    detection: Detection | None
+    detections: list[Detection]
+    timings: dict[str, float]
+    reason: str | None
+    K: np.ndarray
+    crop_size: int
+    jaw_width_px: float | None = None
+    search: Any = None
+    query: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether a grasp was found."""
+        return self.grasp is not None
+
+    @property
+    def evaluations(self) -> int:
+        """Grasps the network scored (those tried with their centre inside the search region)."""
+        return 0 if self.search is None else int(np.sum(self.search.inside))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of ``rtg plan --json``.
+
+        Keys: ``grasp`` {``u``, ``v``, ``z``, ``theta``, ``quality``} (or null), ``pose_camera``
+        {``position`` (3,) m, ``quaternion`` (4,) xyzw} (or null), ``detection`` {``bbox`` [x0, y0, x1, y1]
+        (x1, y1 exclusive), ``area_px``} (or null), ``timings`` {stage: seconds}, and ``reason`` when there
+        is no grasp.
+        """
+        out: dict[str, Any] = {
+            "grasp": None,
+            "pose_camera": None,
+            "detection": None,
+            "timings": {k: float(v) for k, v in self.timings.items()},
+        }
+        if self.grasp is not None and self.pose_camera is not None and self.quality is not None:
+            g = self.grasp
+            out["grasp"] = {"u": g.u, "v": g.v, "z": g.z, "theta": g.theta, "quality": float(self.quality)}
+            out["pose_camera"] = {"position": [float(x) for x in self.pose_camera.position],
+                                  "quaternion": [float(x) for x in self.pose_camera.quaternion]}
+        if self.detection is not None:
+            out["detection"] = {"bbox": [int(x) for x in self.detection.bbox], "area_px": int(self.detection.area_px)}
+        if self.reason is not None:
+            out["reason"] = self.reason
+        return out
+
+
+def _as_generator(rng: np.random.Generator | int | None) -> np.random.Generator:
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None:
+        return np.random.default_rng(0)
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
+        return np.random.default_rng(int(rng))
+    raise ConfigError(f"rng: expected a numpy Generator or an int seed >= 0, found {rng!r}")
+
+
+def _check_depth(depth: object) -> np.ndarray:
+    if not isinstance(depth, np.ndarray):
+        raise InputError(f"depth: expected an (H, W) float numpy array in metres, found {type(depth).__name__}")
+    if depth.ndim == 3 and depth.shape[2] == 1:
+        depth = depth[..., 0]
+    if depth.ndim != 2 or depth.shape[0] < 8 or depth.shape[1] < 8:
+        raise InputError(f"depth: expected shape (H, W) with H, W >= 8, found {depth.shape}")
+    if not np.issubdtype(depth.dtype, np.floating):
+        raise InputError(f"depth: expected a float array in metres, found dtype {depth.dtype} (a millimetre image? "
+                         "divide by 1000 or use rtg.planning.load_depth)")
+    out = depth.astype(np.float32, copy=True)
+    with np.errstate(invalid="ignore"):
+        out[~(np.isfinite(out) & (out > 0))] = np.nan
+    return out
+
+
+def _check_color(color: object, shape: tuple[int, int]) -> np.ndarray | None:
+    if color is None:
+        return None
+    if not isinstance(color, np.ndarray) or color.ndim != 3 or color.shape[2] not in (3, 4):
+        found = color.shape if isinstance(color, np.ndarray) else type(color).__name__
+        raise InputError(f"color: expected an (H, W, 3) uint8 RGB image, found {found}")
+    if color.shape[:2] != shape:
+        raise InputError(f"color: expected the depth image's size {shape[1]}x{shape[0]} (WxH), found "
+                         f"{color.shape[1]}x{color.shape[0]}")
+    color = color[..., :3]
+    if color.dtype != np.uint8:
+        if np.issubdtype(color.dtype, np.floating) and np.nanmax(color) <= 1.0:
+            color = np.clip(np.nan_to_num(color) * 255.0 + 0.5, 0, 255)
+        color = np.clip(color, 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(color)
+
+
+class Planner:
+    """Discover → select → score → search → pose, on any pinhole camera's images.
+
+    Args:
+        config: :class:`PlannerConfig` (None: its defaults).
+        model: a loaded :class:`rtg.grasp_net.QualityModel` to share between planners; None: load
+            ``config.model`` (or the shipped checkpoint) on the first :meth:`plan`.
+        discovery: a :class:`rtg.detect.GrabCutDiscovery`; None: one built from ``config.discovery``.
+
+    Raises:
+        ConfigError: a config or model of the wrong type.
+    """
+
+    def __init__(self, config: PlannerConfig | None = None, *, model: Any = None,
+                 discovery: GrabCutDiscovery | None = None) -> None:
+        cfg = config if config is not None else PlannerConfig()
+        if not isinstance(cfg, PlannerConfig):
+            raise ConfigError(f"config: expected a PlannerConfig, found {type(cfg).__name__}")
+        if discovery is not None and not isinstance(discovery, GrabCutDiscovery):
+            raise ConfigError(f"discovery: expected None or a GrabCutDiscovery, found {type(discovery).__name__}")
+        self.config = cfg
+        self._model = None if model is None else resolve_model(model)
+        self.discovery = discovery if discovery is not None else GrabCutDiscovery(cfg.discovery)
+
+    @property
+    def model(self) -> Any:
+        """The GQ-CNN (:class:`rtg.grasp_net.QualityModel`), loaded on first use."""
+        if self._model is None:
+            self._model = resolve_model(self.config.model)
+        return self._model
+
+    # ------------------------------------------------------------------ the two halves
+    def locate(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None = None, *,
+               query: Query | None = None, rng: np.random.Generator | int | None = 0) -> Located:
+        """Discover the objects and select the queried one.
+
+        Args: as :meth:`plan`.
+
+        Returns:
+            :class:`Located`; ``target`` is None and ``reason`` says why when the depth has no valid pixel,
+            the table cannot be found, or no detection matches the query.
+
+        Raises:
+            InputError: wrong array types/shapes, intrinsics that do not fit the image.
+            ConfigError: a query or rng of the wrong type.
+        """
+        timings: dict[str, float] = {}
+        t = time.perf_counter()
+        q = self._check_query(query)
+        gen = _as_generator(rng)
+        depth, K, color = self._check_images(depth, K, color)
+        timings["validate"] = time.perf_counter() - t
+        return self._locate(depth, K, color, q, gen, timings)
+
+    def plan(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None = None, *,
+             query: Query | None = None, rng: np.random.Generator | int | None = 0,
+             region: np.ndarray | None = None, **search_kwargs: Any) -> PlanResult:
+        """Plan a parallel-jaw grasp on a depth image.
+
+        Steps: validate the inputs; discover the objects (depth-only when ``color`` is None); select the
+        queried one (default the largest); search the grasp maximising the GQ-CNN's quality inside its mask
+        (or inside ``region``), with the crop scaled to the camera's focal length; convert it to the 6-D
+        gripper pose in the camera frame.
+
+        Args:
+            depth: (H, W) float depth along the optical axis, metres; 0 / NaN / inf mark missing pixels.
+            K: (3, 3) intrinsics of the depth image, pixels; the principal point must lie inside the image.
+            color: (H, W, 3) uint8 RGB registered to ``depth``, or None (depth-only camera).
+            query: which object (:class:`rtg.detect.Query`, e.g. ``Query.parse("color=red")``); None: the largest.
+            rng: generator or int seed for discovery and search; same seed, same result.
+            region: (H, W) bool pixels to search instead of the target's mask (e.g. the whole table), or None.
+            **search_kwargs: passed to the search method (e.g. ``beta=``).
+
+        Returns:
+            :class:`PlanResult`; ``grasp`` is None and ``reason`` says why when there is no target (see
+            :meth:`locate`) or no grasp inside the mask could be evaluated.
+
+        Raises:
+            InputError: wrong array types/shapes, intrinsics that do not fit the image, a focal length the
+                crop cannot be scaled to, a region of another shape.
+            ConfigError: a bad query, rng or search option.
+            AssetError / CheckpointError: the model cannot be loaded.
+        """
+        cfg = self.config
+        timings: dict[str, float] = {}
+        t = time.perf_counter()
+        q = self._check_query(query)
+        gen = _as_generator(rng)
+        depth, K, color = self._check_images(depth, K, color)
+        if region is not None:
+            region = np.asarray(region)
+            if region.shape != depth.shape:
+                raise InputError(f"region: expected the depth image's shape {depth.shape}, found {region.shape}")
+            region = region.astype(bool)
+        t1 = time.perf_counter()
+        timings["validate"] = t1 - t
+
+        qm = self.model
+        crop_size = crop_size_for(K, train_fx=cfg.train_fx, train_crop_size=cfg.train_crop_size,
+                                  max_pixel_aspect_error=cfg.max_pixel_aspect_error, out_size=int(qm.image_size))
+        timings["model"] = time.perf_counter() - t1
+
+        def finish(reason: str | None, *, located: Located | None = None, grasp: ImageGrasp | None = None,
+                   quality: float | None = None, pose: GripperPose | None = None, jaw_px: float | None = None,
+                   gp: Any = None) -> PlanResult:
+            if located is not None:
+                timings.update({k: v for k, v in located.timings.items() if k != "validate"})
+            timings["total"] = sum(v for k, v in timings.items() if k != "total")
+            return PlanResult(grasp=grasp, quality=quality, pose_camera=pose,
+                              detection=None if located is None else located.target,
+                              detections=[] if located is None else list(located.detections), timings=dict(timings),
+                              reason=reason, K=K, crop_size=crop_size, jaw_width_px=jaw_px, search=gp,
+                              query=q.describe())
+
+        loc = self._locate(depth, K, color, q, gen, {})
+        if loc.target is None:
+            return finish(f"no grasp: {loc.reason}", located=loc)
+
+        t = time.perf_counter()
+        quality_fn = make_quality_fn(qm, depth, crop_size)
+        mask = loc.target.mask if region is None else region
+        try:
+            gp = plan_grasp(depth, mask, quality_fn, method=cfg.search, budget=int(cfg.budget), rng=gen, K=K,
+                            config=cfg.grasp_search, **search_kwargs)
+        except SearchError as exc:
+            timings["search"] = time.perf_counter() - t
+            where = "the target's mask" if region is None else "the search region"
+            return finish(f"no grasp: no grasp inside {where} could be evaluated: {exc}", located=loc)
+        timings["search"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        u, v, z, theta = (float(x) for x in gp.grasp)
+        grasp = ImageGrasp(u=u, v=v, z=z, theta=theta)
+        pose = image_grasp_to_pose(grasp, K, None, width=cfg.gripper_width)
+        jaw_px = float(cfg.gripper_width * K[0, 0] / z)
+        timings["pose"] = time.perf_counter() - t
+        return finish(None, located=loc, grasp=grasp, quality=float(gp.quality), pose=pose, jaw_px=jaw_px, gp=gp)
+
+    # ------------------------------------------------------------------ internals
+    @staticmethod
+    def _check_query(query: Query | None) -> Query:
+        if query is not None and not isinstance(query, Query):
+            raise ConfigError(f"query: expected None or a rtg.detect.Query (Query.parse('color=red')), found "
+                              f"{type(query).__name__}")
+        return query if query is not None else Query()
+
+    @staticmethod
+    def _check_images(depth: object, K: object, color: object) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        from rtg.planning.io import check_intrinsics_for_image
+
+        d = _check_depth(depth)
+        Kc = check_intrinsics_for_image(check_intrinsics(K), d.shape, "depth image")
+        return d, Kc, _check_color(color, d.shape)
+
+    def _locate(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None, q: Query,
+                gen: np.random.Generator, timings: dict[str, float]) -> Located:
+        def done(reason: str | None, dets: list[Detection], target: Detection | None = None) -> Located:
+            return Located(detections=list(dets), target=target, reason=reason, query=q.describe(),
+                           timings=dict(timings))
+
+        if not np.isfinite(depth).any():
+            return done("the depth image has no valid pixel (all zero / NaN)", [])
+        t = time.perf_counter()
+        try:
+            dets = self.discovery.discover(color, depth, K, rng=gen)
+        except DetectionError as exc:
+            timings["discover"] = time.perf_counter() - t
+            return done(f"object discovery failed: {exc}", [])
+        timings["discover"] = time.perf_counter() - t
+        t = time.perf_counter()
+        try:
+            target = select(dets, q, K=K)
+        except DetectionFailed as exc:
+            timings["select"] = time.perf_counter() - t
+            return done(str(exc), dets)
+        timings["select"] = time.perf_counter() - t
+        return done(None, dets, target)
