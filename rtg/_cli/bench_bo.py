@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 from rtg._cli._common import comma_list
-from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
+from rtg.bench.bo import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
 from rtg.bo_search.search import UNINFORMED
 from rtg.errors import ConfigError
 from rtg.grasp.types import NORMAL_MODELS

@@ -2,7 +2,7 @@
 
 Every grasp of a grid over each primitive's 2-D benchmark box is scored by each contact-normal model
 (``patch``, ``pad``, ``crease``) and tried by the free-floating Panda hand (approach, close, lift, hold) on the
-primitive standing on a plane; see :mod:`rtg.bo_search.physics_check`.
+primitive standing on a plane; see :mod:`rtg.bench.bo_physics`.
 
 JSON: ``objects[name]``: ``grasps``, ``lifted``, ``settled_shift_m``, ``settled_rotation_deg``, ``seconds``,
 ``models[model]``: ``force_closure``, ``agreement`` (force closure = lifted), ``lifted_not_force_closure``,
@@ -20,7 +20,7 @@ from rtg.grasp.types import NORMAL_MODELS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from rtg.bo_search.benchmark import PRIMITIVES
+    from rtg.bench.bo import PRIMITIVES
 
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.bo_search.physics_check import physics_check
+    from rtg.bench.bo_physics import physics_check
 
     emit(physics_check(args.objects, grid=args.grid, normal_models=args.normal_models), args.json)
     return 0

@@ -46,8 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rtg.bench.dataset import DatasetBenchConfig, run_dataset_benchmark
     from rtg.grasp_net.generate import GenerateConfig
-    from rtg.grasp_net.generate_bench import DatasetBenchConfig, run_dataset_benchmark
 
     gen = GenerateConfig(split=args.split, num_objects=args.objects, poses_per_object=args.poses,
                          cameras_per_pose=args.cameras, grasps_per_image=args.grasps_per_image, seed=args.seed,

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.detect.benchmark import DetectBenchConfig, run_detect_benchmark
+    from rtg.bench.detect import DetectBenchConfig, run_detect_benchmark
 
     cfg = DetectBenchConfig(
         scenes=args.scenes,

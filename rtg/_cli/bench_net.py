@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.grasp_net.benchmark import bench_net
+    from rtg.bench.net import bench_net
 
     res = bench_net(archs=tuple(args.arch or ("gqcnn-2.0", "gqcnn-cpu")), threads=args.threads,
                     infer_batch=args.infer_batch, repeats=args.repeats)

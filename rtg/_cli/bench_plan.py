@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.planning.benchmark import run_plan_benchmark
+    from rtg.bench.plan import run_plan_benchmark
 
     emit(run_plan_benchmark(scenes=args.scenes, searches=tuple(args.searches.split(",")), budget=args.budget,
                             seed=args.seed), args.json)

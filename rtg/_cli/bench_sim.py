@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.sim.benchmark import SimBenchConfig, run_sim_benchmark
+    from rtg.bench.sim import SimBenchConfig, run_sim_benchmark
 
     cfg = SimBenchConfig(
         scenes=args.scenes, frames=args.frames, steps=args.steps, num_objects=args.objects,

@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.pipeline.soak import SoakConfig, run_soak
+    from rtg.bench.soak import SoakConfig, run_soak
 
     cps = tuple(int(c) for c in args.checkpoints.split(","))
     emit(run_soak(SoakConfig(n=args.n, checkpoints=cps, seed=args.seed, budget=args.budget,

@@ -1,4 +1,4 @@
-"""``rtg bench trajectory``: compare trajectory generators and optimisers (see rtg.trajectory.benchmark)."""
+"""``rtg bench trajectory``: compare trajectory generators and optimisers (see rtg.bench.trajectory)."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.trajectory.benchmark import TrajectoryBenchConfig, run_benchmark, write_json
+    from rtg.bench.trajectory import TrajectoryBenchConfig, run_benchmark, write_json
 
     cfg = TrajectoryBenchConfig(
         n_reaches=args.n_reaches,

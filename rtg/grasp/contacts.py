@@ -33,7 +33,7 @@ The contact normal has three models (``normal_model``):
   forces have equal and opposite tangential parts), which the patch's mean over two or three rays, weighted by
   projected rather than surface area, does not reproduce. Where the first-touch face is within 30° of the pad
   (flat faces, and smooth surfaces that curve gently at the rays' spacing) ``"crease"`` is exactly
-  ``"patch"``. The search benchmark's default (:mod:`rtg.bo_search.benchmark`); checked against the physics in
+  ``"patch"``. The search benchmark's default (:mod:`rtg.bench.bo`); checked against the physics in
   ``BENCHMARKS.md``.
 
 The grasp misses (``None``) when either finger's rays hit nothing on the target, or when a finger starts inside

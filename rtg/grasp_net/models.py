@@ -26,24 +26,12 @@ from rtg.errors import ConfigError
 
 __all__ = [
     "FastLRN",
-    "lrn_reference",
     "GQCNN",
     "GQCNNConfig",
     "ARCHITECTURES",
     "build_model",
     "model_flops",
 ]
-
-
-def lrn_reference(x: torch.Tensor, radius: int = 2, alpha: float = 2e-5, beta: float = 0.75, bias: float = 1.0):
-    """LRN by its definition, one channel at a time (slow; the test reference). x: (B, C, H, W)."""
-    c = x.shape[1]
-    out = torch.empty_like(x)
-    for i in range(c):
-        lo, hi = max(0, i - radius), min(c, i + radius + 1)
-        s = (x[:, lo:hi] ** 2).sum(dim=1)
-        out[:, i] = x[:, i] / (bias + alpha * s) ** beta
-    return out
 
 
 class FastLRN(nn.Module):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
@@ -42,13 +41,3 @@ def test_every_registered_module_has_the_hooks():
 def test_console_script_runs(argv):
     r = subprocess.run([sys.executable, "-m", "rtg.cli", *argv], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-
-
-def test_bench_sim_writes_json(tmp_path):
-    path = tmp_path / "sim.json"
-    rc = main(["bench", "sim", "--scenes", "1", "--frames", "1", "--steps", "10", "--objects", "0",
-               "--json", str(path)])
-    assert rc == 0
-    data = json.loads(path.read_text())
-    assert data["render_ms_per_frame"] > 0 and data["steps_per_second"] > 0
-    assert data["config"]["scenes"] == 1

@@ -9,10 +9,8 @@ from hypothesis import strategies as st
 
 from rtg.colors import PALETTE
 from rtg.detect import DiscoveryConfig, GrabCutDiscovery
-from rtg.detect.synthetic import Box, Cylinder, SyntheticScene, render_scene
 from rtg.errors import ConfigError, DetectionError, InputError
-
-from .conftest import SEPARATE, best_iou, gt_masks
+from rtg.testing.synthetic_scenes import SEPARATE, Box, Cylinder, SyntheticScene, best_iou, gt_masks, render_scene
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ from rtg.detect.geometry import (
     fit_table_plane,
     surface_normals,
 )
-from rtg.detect.synthetic import SyntheticScene, render_scene
 from rtg.errors import DetectionError, InputError
+from rtg.testing.synthetic_scenes import SyntheticScene, render_scene
 
 K = np.array([[500.0, 0.0, 31.5], [0.0, 480.0, 23.5], [0.0, 0.0, 1.0]])
 

@@ -6,7 +6,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from .grasp_scene import Scene, make_scene
+from rtg.testing.pybullet_scenes import Scene, make_scene
 
 
 @pytest.fixture(scope="module")

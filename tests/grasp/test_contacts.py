@@ -22,8 +22,7 @@ from rtg.grasp.contacts import (
     pad_ray_offsets,
 )
 from rtg.grasp.types import FINGER_LENGTH, FINGER_TIP_Z, GripperPose
-
-from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, TABLE_TOP, WIDE_C, Scene
+from rtg.testing.pybullet_scenes import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, TABLE_TOP, WIDE_C, Scene
 
 TOP_DOWN = [1.0, 0.0, 0.0, 0.0]  # approach -z, jaws along world y (up to sign)
 

@@ -23,8 +23,7 @@ from rtg.grasp.quality import (
     signed_ferrari_canny,
 )
 from rtg.grasp.types import GripperPose
-
-from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, Scene
+from rtg.testing.pybullet_scenes import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, Scene
 
 TOP_DOWN = [1.0, 0.0, 0.0, 0.0]
 SCALE = 1.0 / 0.03

@@ -97,17 +97,3 @@ def test_crops_and_labels_on_a_scene(world_obs: tuple) -> None:
                         n_samples=4) for gi in g]
     eps = np.array([x.robust_ferrari_canny for x in q])
     assert np.all(eps >= 0) and np.all(np.isfinite(eps))
-
-
-@pytest.mark.slow
-def test_bench_grasp_reports_rates_and_label_stats() -> None:
-    from rtg.grasp.bench import bench_grasp
-
-    r = bench_grasp(scenes=1, grasps_per_object=10, seed=0, n_samples=4)
-    assert r["n_grasps"] > 0
-    for key in ("crops_per_s", "sampler_grasps_per_s", "ferrari_canny_grasps_per_s", "robust_grasps_per_s"):
-        assert r[key] > 0
-    # The robust metric does strictly more work than the nominal one on the same grasps.
-    assert r["robust_over_nominal_time"] > 1.0
-    for key in ("force_closure_rate", "positive_rate", "collision_rate"):
-        assert 0.0 <= r[key] <= 1.0

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.grasp_net._synth import make_dataset
+from rtg.testing.datasets import make_dataset
 
 
 @pytest.fixture

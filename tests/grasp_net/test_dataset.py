@@ -13,7 +13,7 @@ from rtg.errors import ConfigError, DatasetFormatError
 from rtg.grasp_net.dataset import GraspDatasetReader, GraspDatasetWriter
 from rtg.grasp_net.format import FIELDS, REQUIRED_FIELDS
 from rtg.grasp_net.splits import compute_split
-from tests.grasp_net._synth import K_TEST, make_dataset, synthetic_shard
+from rtg.testing.datasets import K_TEST, make_dataset, synthetic_shard
 
 
 def _writer(path: Path, **kw) -> GraspDatasetWriter:

@@ -13,7 +13,7 @@ from rtg.errors import DatasetFormatError
 from rtg.grasp_net.check import dataset_report
 from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.dexnet_io import export_dexnet, import_dexnet
-from tests.grasp_net._synth import make_dataset
+from rtg.testing.datasets import make_dataset
 
 
 def _assert_same_file(a_path: Path, b_path: Path) -> None:

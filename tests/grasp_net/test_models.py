@@ -14,9 +14,9 @@ from rtg.grasp_net.models import (
     build_model,
     config_from_dict,
     config_to_dict,
-    lrn_reference,
     model_flops,
 )
+from rtg.testing.references import lrn_reference
 
 
 def _n_params(m: torch.nn.Module) -> int:

@@ -17,7 +17,7 @@ from rtg.grasp.crop import extract_crops
 from rtg.grasp_net.checkpoint import load_checkpoint, save_atomic
 from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.quality import QualityModel
-from tests.grasp_net._synth import make_dataset
+from rtg.testing.datasets import make_dataset
 
 
 @pytest.fixture(scope="module")

@@ -81,7 +81,7 @@ def test_bad_arguments(small_h5: Path, tmp_path: Path) -> None:
     with pytest.raises(DatasetFormatError, match="splits/nope"):
         GraspDataset(small_h5, split="nope")
     from rtg.grasp_net.dataset import GraspDatasetWriter
-    from tests.grasp_net._synth import K_TEST, synthetic_shard
+    from rtg.testing.datasets import K_TEST, synthetic_shard
 
     with GraspDatasetWriter(tmp_path / "n.h5", camera_intrinsics=K_TEST, gripper_width=0.08,
                             generator_config={}, seed=0) as w:

@@ -19,7 +19,7 @@ from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.metrics import binary_metrics, roc_auc, roc_curve
 from rtg.grasp_net.models import build_model
 from rtg.grasp_net.train import TrainConfig, compute_normalization, train_model
-from tests.grasp_net._synth import make_dataset
+from rtg.testing.datasets import make_dataset
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -10,6 +10,7 @@ import pytest
 
 from rtg.errors import InputError
 from rtg.planning.io import check_intrinsics_for_image, load_color, load_depth, load_intrinsics
+from rtg.testing.intrinsics_files import write_intrinsics_files
 
 
 def test_npy_depth_roundtrip_and_holes(scene, tmp_path) -> None:
@@ -80,19 +81,9 @@ def test_color_png_is_rgb_and_jpg_close(scene, tmp_path) -> None:
         load_color(tmp_path / "x.jpg")
 
 
-def _write_all_formats(K: np.ndarray, W: int, H: int, tmp_path) -> dict[str, str]:
-    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-    (tmp_path / "K.json").write_text(json.dumps(K.tolist()))
-    (tmp_path / "Kd.json").write_text(json.dumps({"K": K.tolist(), "width": W, "height": H}))
-    (tmp_path / "cam.intr").write_text(json.dumps({"_frame": "camera", "_fx": fx, "_fy": fy, "_cx": cx, "_cy": cy,
-                                                   "_skew": 0.0, "_height": H, "_width": W, "_K": 0}))
-    return {"list": str(tmp_path / "K.json"), "dict": str(tmp_path / "Kd.json"), "intr": str(tmp_path / "cam.intr"),
-            "string": f"{fx},{fy},{cx},{cy}"}
-
-
 def test_every_intrinsics_format_gives_K(scene, tmp_path) -> None:
     H, W = scene.depth.shape
-    for kind, spec in _write_all_formats(scene.K, W, H, tmp_path).items():
+    for kind, spec in write_intrinsics_files(scene.K, W, H, tmp_path).items():
         intr = load_intrinsics(spec)
         np.testing.assert_allclose(intr.K, scene.K, rtol=0, atol=1e-9, err_msg=kind)
         np.testing.assert_array_equal(check_intrinsics_for_image(intr, (H, W)), intr.K)
@@ -107,7 +98,7 @@ def test_intrinsics_that_do_not_fit_the_image(scene, tmp_path) -> None:
     H, W = scene.depth.shape
     # .intr of a 1280x960 calibration used on a 640x480 image
     big = np.array([[1050.0, 0, 640.0], [0, 1050.0, 480.0], [0, 0, 1]])
-    specs = _write_all_formats(big, 2 * W, 2 * H, tmp_path)
+    specs = write_intrinsics_files(big, 2 * W, 2 * H, tmp_path)
     with pytest.raises(InputError, match=r"cam.intr.*1280x960.*640x480"):
         check_intrinsics_for_image(load_intrinsics(specs["intr"]), (H, W), "depth image d.png")
     # no size in the file: the principal point (640, 480) lies outside a 640x480 image

@@ -15,7 +15,7 @@ from rtg.errors import AssetError, ConfigError, InputError
 from rtg.grasp.crop import extract_crops
 from rtg.grasp.geometry import backproject, pose_to_image_grasp
 from rtg.planning import PlanConfig, crop_size_for, make_quality_fn, plan, plan_files
-from tests.planning.test_io import _write_all_formats
+from rtg.testing.intrinsics_files import write_intrinsics_files
 
 
 def _on_object(res, seg: np.ndarray) -> int:
@@ -84,7 +84,7 @@ def test_files_in_every_format(scene, model_path, tmp_path, depth_fmt, intr_fmt)
         cv2.imwrite(str(dpath), np.round(scene.depth * 1000).astype(np.uint16))
     cpath = tmp_path / "color.png"
     cv2.imwrite(str(cpath), scene.rgb[..., ::-1])
-    spec = _write_all_formats(scene.K, W, H, tmp_path)[intr_fmt]
+    spec = write_intrinsics_files(scene.K, W, H, tmp_path)[intr_fmt]
     res, images = plan_files(dpath, spec, cpath, model=model_path, search="random", budget=25, rng=0)
     assert res.ok, res.reason
     np.testing.assert_allclose(images.K, scene.K)

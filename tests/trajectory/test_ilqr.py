@@ -7,6 +7,7 @@ import pytest
 from scipy.optimize import minimize
 
 from rtg.errors import ConfigError, TrajectoryError
+from rtg.testing.dynamics import Pendulum, point_mass
 from rtg.trajectory import (
     ILQR,
     Cost,
@@ -18,8 +19,6 @@ from rtg.trajectory import (
     SphereObstacleCost,
     box_qp,
 )
-
-from .problems import Pendulum, point_mass
 
 T = 60
 

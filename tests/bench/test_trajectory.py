@@ -34,7 +34,7 @@ def test_bench_trajectory_cli_writes_documented_json(tmp_path, capsys):
 
 def test_bench_reports_the_crocoddyl_ratio_on_the_same_problem():
     pytest.importorskip("crocoddyl")
-    from rtg.trajectory.benchmark import TrajectoryBenchConfig, run_benchmark
+    from rtg.bench.trajectory import TrajectoryBenchConfig, run_benchmark
 
     lqr = run_benchmark(TrajectoryBenchConfig(n_reaches=1, repeats=1, lqr_horizon=40))["optimisers"]["lqr"]
     ddp = lqr["crocoddyl"]["SolverDDP"]

@@ -1,10 +1,15 @@
-"""Shared test problems: a 3-D point mass with drag and a pendulum (test doubles)."""
+"""Small optimal-control test problems: a 3-D point mass with drag and a damped pendulum.
+
+Both are :class:`rtg.trajectory.Dynamics` for the iLQR and shooting tests; the pendulum is the nonlinear one.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from rtg.trajectory import Dynamics, LinearDynamics
+
+__all__ = ["point_mass", "Pendulum"]
 
 
 def point_mass(dt: float = 0.01, drag: float = 0.5) -> LinearDynamics:

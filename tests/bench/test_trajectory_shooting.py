@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rtg.bench.trajectory_shooting import shooting_gradient, solve_shooting
+from rtg.testing.dynamics import Pendulum, point_mass
 from rtg.trajectory import ILQR, QuadraticCost, SphereObstacleCost
-from rtg.trajectory.shooting import shooting_gradient, solve_shooting
-
-from .problems import Pendulum, point_mass
 
 
 def test_adjoint_gradient_matches_finite_differences(rng):

@@ -1,6 +1,6 @@
 """The grasp-search benchmark's quality against the physics: which contact-normal model does the hand agree with?
 
-The benchmark (:mod:`rtg.bo_search.benchmark`) scores a top-down grasp on a primitive by the wrench-space
+The benchmark (:mod:`rtg.bench.bo`) scores a top-down grasp on a primitive by the wrench-space
 quality of its two jaw contacts, and the contacts' normals depend on a model (``normal_model``:
 ``"patch"``, ``"pad"``, ``"crease"``, :mod:`rtg.grasp.contacts`). The independent reference is the
 simulator: the free-floating Panda hand of the dataset's physics label (:class:`rtg.sim.hand.FloatingHand`,
@@ -93,7 +93,7 @@ def physics_check(objects: Sequence[str], *, grid: int = 41, normal_models: Sequ
     """Every grasp of a ``grid`` × ``grid`` grid over each primitive's 2-D benchmark box: quality per model, lift.
 
     Args:
-        objects: primitive names (:data:`rtg.bo_search.benchmark.PRIMITIVES`).
+        objects: primitive names (:data:`rtg.bench.bo.PRIMITIVES`).
         grid: grid points per axis (end points included).
         normal_models: models compared (default all of :data:`rtg.grasp.types.NORMAL_MODELS`).
         mu: friction coefficient of the quality (the hand's contacts use μ = 0.5 too).
@@ -104,7 +104,7 @@ def physics_check(objects: Sequence[str], *, grid: int = 41, normal_models: Sequ
         "force_closure_not_lifted", "optimum", "top20": {"grasps", "lifted"}, "top10": {...}}},
         "top20_overlap": {"a|b": grasps in both top-20 % sets}}``, plus ``config``.
     """
-    from rtg.bo_search.benchmark import PRIMITIVES, PrimitiveGraspProblem
+    from rtg.bench.bo import PRIMITIVES, PrimitiveGraspProblem
     from rtg.grasp.types import NORMAL_MODELS
 
     models = tuple(NORMAL_MODELS if normal_models is None else normal_models)

@@ -3,18 +3,35 @@
 A pinhole camera looks at a table plane (world z = 0) holding boxes (rotated about z) and upright
 cylinders. Every pixel's ray is intersected with each shape in closed form; the nearest hit gives depth,
 the ground-truth label and a Lambert-shaded colour. The same scene description always renders the same
-images (the optional sensor noise is drawn from the generator passed in).
+images (the optional sensor noise is drawn from the generator passed in). :data:`SEPARATE` is the three-object
+scene the discovery tests share; :func:`gt_masks` and :func:`best_iou` score detections against a frame.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rtg.colors import PALETTE
 from rtg.errors import ConfigError
 
-__all__ = ["Box", "Cylinder", "SyntheticScene", "SyntheticFrame", "render_scene", "look_at"]
+if TYPE_CHECKING:
+    from rtg.detect.types import Detection
+
+__all__ = [
+    "Box",
+    "Cylinder",
+    "SyntheticScene",
+    "SyntheticFrame",
+    "render_scene",
+    "look_at",
+    "SEPARATE",
+    "gt_masks",
+    "best_iou",
+]
 
 
 @dataclass(frozen=True)
@@ -206,3 +223,25 @@ def render_scene(
     T[:3, :3] = R
     T[:3, 3] = o
     return SyntheticFrame(rgb=rgb, depth=depth, seg=label.reshape(H, W), K=K, T_world_cam=T)
+
+
+SEPARATE: tuple[Box | Cylinder, ...] = (
+    Box((0.0, -0.07), (0.05, 0.04, 0.06), 0.3, PALETTE["red"]),
+    Cylinder((0.03, 0.06), 0.03, 0.08, PALETTE["blue"]),
+    Box((-0.09, 0.02), (0.035, 0.06, 0.025), -0.5, PALETTE["green"]),
+)
+"""Three separated objects (box, cylinder, flat box) of three colours: ``SyntheticScene(shapes=SEPARATE)``."""
+
+
+def gt_masks(frame: SyntheticFrame, n: int) -> list[np.ndarray]:
+    """The (H, W) bool ground-truth masks of the first ``n`` shapes of ``frame``."""
+    return [frame.seg == i for i in range(n)]
+
+
+def best_iou(mask: np.ndarray, dets: Iterable[Detection]) -> float:
+    """Highest intersection over union of the (H, W) bool ``mask`` with any detection's mask (0 for none)."""
+    best = 0.0
+    for d in dets:
+        u = np.logical_or(mask, d.mask).sum()
+        best = max(best, float(np.logical_and(mask, d.mask).sum() / u) if u else 0.0)
+    return best

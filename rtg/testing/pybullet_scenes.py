@@ -1,4 +1,7 @@
-"""Shared PyBullet test scene for rtg.grasp: a fresh DIRECT client with simple collision bodies."""
+"""A PyBullet test scene for the grasp tests: a fresh DIRECT client with simple collision bodies.
+
+Positions and sizes in metres, world frame (z up). The caller owns the client: ``scene.client.disconnect()``.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +9,19 @@ from dataclasses import dataclass
 
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
+
+__all__ = [
+    "SPHERE_R",
+    "SPHERE_C",
+    "BOX_HALF",
+    "BOX_C",
+    "WIDE_HALF",
+    "WIDE_C",
+    "TABLE_TOP",
+    "TABLE_C",
+    "Scene",
+    "make_scene",
+]
 
 SPHERE_R = 0.03
 SPHERE_C = (0.0, 0.0, 0.5)
@@ -19,6 +35,8 @@ TABLE_C = (0.0, 2.0, TABLE_TOP - 0.05)  # away from the other bodies, top at z =
 
 @dataclass
 class Scene:
+    """The client and the body ids of :func:`make_scene`."""
+
     client: BulletClient
     sphere: int
     box: int

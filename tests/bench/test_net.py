@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from rtg.bench.net import bench_net
 from rtg.errors import ConfigError
-from rtg.grasp_net.benchmark import bench_net
 from rtg.grasp_net.models import build_model, model_flops
 
 

@@ -1,4 +1,9 @@
-"""Synthetic Dex-Net-format data for the grasp_net tests (no simulation)."""
+"""Synthetic Dex-Net-format grasp data for the grasp_net tests (no simulation).
+
+A positive datapoint (robust ε > 0.002) has a narrow depth ridge along the crop's middle row, a negative a
+wide one, so a small network learns the label in a few epochs. Importing this module imports h5py (through
+:class:`rtg.grasp_net.dataset.GraspDatasetWriter`), not torch.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +13,28 @@ import numpy as np
 
 from rtg.grasp_net.dataset import GraspDatasetWriter
 
+__all__ = ["K_TEST", "synthetic_shard", "make_dataset"]
+
 K_TEST = np.array([[525.0, 0.0, 320.0], [0.0, 525.0, 240.0], [0.0, 0.0, 1.0]])
+"""(3, 3) intrinsics written into the synthetic datasets (640 x 480, fx = fy = 525 px)."""
 
 
-def synthetic_shard(rng: np.random.Generator, m: int, *, obj_offset: int = 0, n_objects: int = 5) -> dict:
-    """M datapoints whose label is learnable: positives have a narrow ridge along the middle row."""
+def synthetic_shard(
+    rng: np.random.Generator, m: int, *, obj_offset: int = 0, n_objects: int = 5
+) -> dict[str, np.ndarray]:
+    """``m`` datapoints whose label is learnable: positives have a narrow ridge along the middle row.
+
+    Args:
+        rng: generator of every field.
+        m: rows.
+        obj_offset: first object label.
+        n_objects: object labels drawn from ``obj_offset + [0, n_objects)``.
+
+    Returns:
+        One shard's fields by Dex-Net name, ready for ``GraspDatasetWriter.append_shard``:
+        ``depth_ims_tf_table`` (m, 32, 32, 1) float32 metres, ``hand_poses`` (m, 7) float32, the quality
+        fields (m,) and the label fields (m,).
+    """
     rfc = np.where(rng.random(m) < 0.35, rng.uniform(0.0025, 0.01, m), rng.uniform(0.0, 0.0019, m))
     pos = rfc > 0.002
     z = rng.uniform(0.62, 0.72, m).astype(np.float32)
@@ -43,6 +65,7 @@ def synthetic_shard(rng: np.random.Generator, m: int, *, obj_offset: int = 0, n_
 
 
 def make_dataset(path: Path, *, n_shards: int = 3, rows: int = 100, seed: int = 0, chunk_rows: int = 64) -> Path:
+    """Write an HDF5 dataset of ``n_shards`` synthetic shards of ``rows`` rows each, with splits; returns ``path``."""
     rng = np.random.default_rng(seed)
     with GraspDatasetWriter(
         path,

@@ -5,7 +5,7 @@ plain DMP (the impedance DMP rolled out with u = 0), impedance DMP + iLQR (:func
 minimum-jerk straight line — path length, peak / mean jerk, final error, constraint violations, planning time.
 
 (b) **Optimisers** on the same problems: rtg's iLQR, direct shooting (L-BFGS-B on U with the adjoint gradient,
-:mod:`rtg.trajectory.shooting`) and, when ``crocoddyl`` is importable, Crocoddyl's ``SolverDDP`` and
+:mod:`rtg.bench.trajectory_shooting`) and, when ``crocoddyl`` is importable, Crocoddyl's ``SolverDDP`` and
 ``SolverFDDP`` on the same LQR problem (horizon 200, 6-D state, 3-D control: the reach's impedance model with
 the tracking cost). Times are medians over ``repeats`` solves in this process; the headline figure is the
 default iLQR / Crocoddyl-DDP time ratio ``optimisers.lqr.ratio_ilqr_to_crocoddyl_ddp``, with Tassa's μ = 1
@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from rtg.bench.trajectory_shooting import solve_shooting
 from rtg.errors import ConfigError
 from rtg.trajectory.demos import minimum_jerk
 from rtg.trajectory.ilqr import ILQR, ILQRConfig
 from rtg.trajectory.metrics import trajectory_metrics
 from rtg.trajectory.reaching import Obstacles, ReachConfig, build_reach_problem, default_dmp, plan_reach
-from rtg.trajectory.shooting import solve_shooting
 
 __all__ = ["TrajectoryBenchConfig", "run_benchmark", "sample_reaches", "sim_reach_success", "write_json"]
 

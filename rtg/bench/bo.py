@@ -24,7 +24,7 @@ object's characteristic length):
   smooth surfaces); see :mod:`rtg.grasp.contacts`. On the sphere, glass, cylinder and cuboid ``"crease"`` and
   ``"patch"`` give the same values; they differ at the star's tips and the mug's handle, where two or three
   rays per pad sample a tip's faces at random. On the star the hand's close-and-lift agrees with
-  ``"crease"``'s force closure more often than with ``"patch"``'s (:mod:`rtg.bo_search.physics_check`,
+  ``"crease"``'s force closure more often than with ``"patch"``'s (:mod:`rtg.bench.bo_physics`,
   ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
   objects it is the more precise of the two (BENCHMARKS.md), and a planner acts on its top-rated grasps.
 
@@ -58,7 +58,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rtg.bo_search.peers import PEERS
+from rtg.bench.bo_peers import PEERS
 from rtg.bo_search.search import (
     CEM,
     GPUCB,
@@ -100,7 +100,7 @@ BENCH_METHODS: dict[str, Callable[..., Search]] = {
     "cem": CEM,
     **PEERS,
 }
-"""Benchmark methods by name; ``skopt`` and ``botorch`` are the optional peers (:mod:`rtg.bo_search.peers`,
+"""Benchmark methods by name; ``skopt`` and ``botorch`` are the optional peers (:mod:`rtg.bench.bo_peers`,
 run with their libraries' own defaults, ``rtg[peers]``)."""
 
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from rtg.bo_search.benchmark import BenchConfig, dense_grid_optimum, run_benchmark
+from rtg.bench.bo import BenchConfig, dense_grid_optimum, run_benchmark
 from rtg.errors import ConfigError
 
 
@@ -140,7 +140,7 @@ def test_pad_normals_widen_the_star_tip_optimum() -> None:
     # face of the tip; with patch normals that grasp is worse than with the flat pad's normal, and the patch
     # value varies with the offset while the pad value does not drop.
     pytest.importorskip("pybullet")
-    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+    from rtg.bench.bo import PrimitiveGraspProblem
 
     patch, pad, crease = (PrimitiveGraspProblem("star_prism", 2, normal_model=m) for m in ("patch", "pad", "crease"))
     try:
@@ -170,7 +170,7 @@ def test_crease_normals_equal_patch_normals_on_smooth_primitives(name: str) -> N
     # Over a 15 × 15 grid of the 2-D box: the first-touch faces of the sphere and the cylinder never lean more
     # than CREASE_ANGLE from the pads, so "crease" is "patch" value for value (and "pad" is not).
     pytest.importorskip("pybullet")
-    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+    from rtg.bench.bo import PrimitiveGraspProblem
 
     probs = [PrimitiveGraspProblem(name, 2, normal_model=m) for m in ("patch", "pad", "crease")]
     try:
@@ -186,7 +186,7 @@ def test_crease_normals_equal_patch_normals_on_smooth_primitives(name: str) -> N
 
 def test_signed_problem_agrees_with_eps_where_positive() -> None:
     pytest.importorskip("pybullet")
-    from rtg.bo_search.benchmark import PrimitiveGraspProblem
+    from rtg.bench.bo import PrimitiveGraspProblem
 
     ps, pe = PrimitiveGraspProblem("cylinder", 2, metric="signed"), PrimitiveGraspProblem("cylinder", 2, metric="eps")
     try:
@@ -208,7 +208,7 @@ def test_signed_problem_agrees_with_eps_where_positive() -> None:
 
 
 def test_measure_overhead_reports_ratios() -> None:
-    from rtg.bo_search.benchmark import measure_overhead
+    from rtg.bench.bo import measure_overhead
 
     o = measure_overhead(n_obs=20, repeats=1)
     b = o["baseline"]
@@ -220,7 +220,7 @@ def test_measure_overhead_reports_ratios() -> None:
 
 
 def test_bench_passes_tuned_ei_settings() -> None:
-    from rtg.bo_search.benchmark import _make
+    from rtg.bench.bo import _make
 
     cfg = BenchConfig()
     assert cfg.failure_aware and cfg.ei_xi == 0.5
@@ -286,7 +286,7 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path) -> None:
 
 
 def test_bench_config_uninformed_reaches_the_searches() -> None:
-    from rtg.bo_search.benchmark import _make
+    from rtg.bench.bo import _make
 
     class _Problem:
         bounds = np.array([[0.0, 1.0], [0.0, 1.0]])

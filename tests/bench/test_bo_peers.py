@@ -7,8 +7,8 @@ import importlib.util
 import numpy as np
 import pytest
 
-from rtg.bo_search import peers
-from rtg.bo_search.benchmark import BENCH_METHODS, BenchConfig, _make
+from rtg.bench import bo_peers as peers
+from rtg.bench.bo import BENCH_METHODS, BenchConfig, _make
 from rtg.errors import ConfigError
 
 BOUNDS = np.array([[-1.0, 1.0], [-1.0, 2.0]])

@@ -1,4 +1,4 @@
-"""The benchmark's contact-normal models against the hand's close-and-lift (rtg.bo_search.physics_check)."""
+"""The benchmark's contact-normal models against the hand's close-and-lift (rtg.bench.bo_physics)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ pytest.importorskip("pybullet")
 
 
 def test_physics_check_on_the_sphere() -> None:
-    from rtg.bo_search.physics_check import physics_check
+    from rtg.bench.bo_physics import physics_check
 
     rep = physics_check(["sphere"], grid=5, normal_models=["patch", "crease"])
     e = rep["objects"]["sphere"]
@@ -27,7 +27,7 @@ def test_physics_check_on_the_sphere() -> None:
 
 
 def test_physics_check_bad_input() -> None:
-    from rtg.bo_search.physics_check import physics_check
+    from rtg.bench.bo_physics import physics_check
 
     with pytest.raises(ConfigError, match="normal_models"):
         physics_check(["sphere"], grid=3, normal_models=["mean"])
@@ -41,7 +41,7 @@ def test_physics_check_moves_grasps_by_the_settling_only() -> None:
     # The mug's centre of mass sits 11 mm below its URDF frame and 1.7 mm towards the handle; PyBullet reports
     # base poses at the centre of mass, so only the change while settling may move the grasps: its pieces'
     # collision margins pad the bounding box (where the plane starts) by 3 mm, and nothing moves it sideways.
-    from rtg.bo_search.physics_check import physics_check
+    from rtg.bench.bo_physics import physics_check
 
     e = physics_check(["mug"], grid=2, normal_models=["patch"])["objects"]["mug"]
     dx, dy, dz = e["settled_shift_m"]

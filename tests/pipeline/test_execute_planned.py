@@ -8,7 +8,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rtg.planning import plan
-from tests.planning.conftest import SCENE_SEED
+
+SCENE_SEED = 3  # two visible objects of different colours (the planning tests' scene)
 
 
 def _execute(world, position: np.ndarray, quat_world: np.ndarray, body: int):
