@@ -1,6 +1,6 @@
 """rtg: robotic reach-to-grasp learning on a laptop CPU.
 
-Stages (see ``DESIGN.md``): :mod:`rtg.sim` (PyBullet world), :mod:`rtg.detect` (GrabCut object discovery),
+Stages (see ``docs/architecture.md``): :mod:`rtg.sim` (PyBullet world), :mod:`rtg.detect` (GrabCut object discovery),
 :mod:`rtg.grasp` (grasp geometry and wrench-space metrics), :mod:`rtg.grasp_net` (GQ-CNN and its dataset),
 :mod:`rtg.bo_search` (Bayesian grasp search), :mod:`rtg.trajectory` (impedance DMP + iLQR),
 :mod:`rtg.pipeline` (episodes). Importing :mod:`rtg` is cheap: submodules load on first use.

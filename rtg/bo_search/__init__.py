@@ -1,7 +1,7 @@
 """Bayesian grasp search: a NumPy Gaussian process, UCB / EI acquisitions maximised by DIRECT + L-BFGS-B,
 the search loop, and the Monte-Carlo and cross-entropy (CEM) baselines.
 
-See ``DESIGN.md``: ``GPUCB(bounds, budget=50).maximize(objective, rng=...)`` with a batched objective
+Usage: ``GPUCB(bounds, budget=50).maximize(objective, rng=...)`` with a batched objective
 ``objective(X (n, d)) -> (n,)``.
 """
 

@@ -1,6 +1,6 @@
 """The seed paper's grasp-search benchmark: trials to come within 20 / 10 / 5 % of the optimum.
 
-Problem (after "Towards Bayesian Grasp Optimization with Wrench Space Analysis", seed 000): one primitive
+Problem (after the seed paper, "Towards Bayesian Grasp Optimization with Wrench Space Analysis"): one primitive
 stands alone in a PyBullet world (fixed base, object frame = the URDF frame: origin on the object's axis at
 half its height, z up). The Panda's parallel jaw approaches from above (TCP +z = world −z), opens to 8 cm,
 closes along its jaw axis until the pads touch (ray casts, :func:`rtg.grasp.contacts.find_contacts_batch`),
@@ -26,7 +26,8 @@ object's characteristic length):
   rays per pad sample a tip's faces at random. On the star the hand's close-and-lift agrees with
   ``"crease"``'s force closure more often than with ``"patch"``'s (:mod:`rtg.bo_search.physics_check`,
   ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
-  objects it is the more precise of the two (BENCHMARKS.md), and a planner acts on its top-rated grasps.
+  objects it is the more precise of the two (BENCHMARKS.md, "Dataset generation"), and a planner acts on its
+  top-rated grasps.
 
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
   object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
@@ -305,9 +306,8 @@ class BenchConfig:
             (the class default 0.01 is kept for the pipeline). Tuning (8–12 seeds, glass/mug/sphere/cylinder,
             then the full table): ξ ∈ {0, 0.01, 0.1, 0.3, 0.5, 1}, n_init ∈ {1, 3, 6, 8, 10, 12, 16}, length-scale
             bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won. With 20 seeds n_init = 1 was better on
-            the 2-D table (seeds [0, r]) and on held-out seeds [1, r] (EI median trials to 20 / 10 / 5 %, n_init 1
-            vs 3: sphere 5 / 5.5 / 6 vs 7 / 7.5 / 12.5, glass 7 / 7.5 / 8 vs 26.5 / 26.5 / 26.5, cylinder
-            5 / 7.5 / 10.5 vs 7 / 12 / 20, mug 32.5 / 43 / 43 vs 58 / 59.5 / 59.5, cuboid equal), so 1 is the default.
+            the 2-D table (seeds [0, r]) and on held-out seeds [1, r], so 1 is the default (figures:
+            ``bench/HISTORY.md``, "The initial design").
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
         normal_model: contact-normal model of the problems, ``"crease"`` (default), ``"patch"`` (the
             dataset's) or ``"pad"`` (:mod:`rtg.grasp.contacts`, module docstring).

@@ -17,10 +17,10 @@ Every method shares :class:`Search`: validated bounds (d, 2), an evaluation ``bu
   Siivola et al. 2018). ``uninformed="acquisition"`` (default) keeps the plain acquisition (and a uniform
   point while fewer than two observations are finite); ``"imse"`` picks the point that most reduces the
   integrated posterior variance over the box (:func:`imse_points`, the ALC / IMSE design of Cohn 1996,
-  Sacks et al. 1989). On the grasp benchmark (100 seeds, BENCHMARKS.md) ``"imse"`` reached the sphere's
-  20 % level in 4.5 trials against 5, but needed 18.5 trials against 6 to the glass's 10 % and missed the
-  mug: the acquisition's corner trials are misses too, but once the corners are taken the most uncertain
-  point left is the centre of the box, where those objects' good grasps lie.
+  Sacks et al. 1989). On the grasp benchmark ``"imse"`` was slower on the glass and missed the mug (see
+  ``bench/HISTORY.md``, "Filling the box while every trial is a miss"): the acquisition's corner trials are misses
+  too, but once the corners are taken the most uncertain point left is the centre of the box, where those
+  objects' good grasps lie.
 * :class:`ExpectedImprovement` with ``failure_below`` is constrained EI: EI × P(success) from a second GP on
   the success/failure labels (misses and collisions of a grasp score a known floor).
 """
@@ -452,8 +452,8 @@ class ExpectedImprovement(_GPSearch):
     still sees every finite value (failures included), so the signed quality keeps leading the search.
     The weighting applies once both labels have been observed. ``label_fit="every"`` (default) refits the
     label GP's hyperparameters every round like the objective GP's; ``"multistart"`` refits them only on the
-    multi-start rounds and conditions in between (cheaper, but measured worse on the mug benchmark:
-    trials to 20 % 44 vs 27.5 in the median over 20 seeds).
+    multi-start rounds and conditions in between (cheaper, but worse on the mug benchmark; see
+    ``bench/HISTORY.md``, "Label GP refits").
 
     Args:
         xi: ξ ≥ 0, in units of the standard deviation of the observed outputs.

@@ -1,7 +1,7 @@
 """Grasps for a parallel-jaw Panda: types, image ↔ pose geometry, the GQ-CNN crop, antipodal sampling,
 ray-cast contacts, collision checks and wrench-space quality (Ferrari–Canny ε, force closure, robust ε).
 
-Conventions (DESIGN.md): an image grasp is ``[u px, v px, z m, theta rad]`` with θ the image angle of the
+Conventions (``docs/architecture.md``): an image grasp is ``[u px, v px, z m, theta rad]`` with θ the image angle of the
 jaw axis in [−π/2, π/2); a :class:`GripperPose` is the Panda TCP frame (+z approach, +y jaw axis).
 """
 

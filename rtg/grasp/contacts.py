@@ -34,7 +34,7 @@ The contact normal has three models (``normal_model``):
   projected rather than surface area, does not reproduce. Where the first-touch face is within 30° of the pad
   (flat faces, and smooth surfaces that curve gently at the rays' spacing) ``"crease"`` is exactly
   ``"patch"``. The search benchmark's default (:mod:`rtg.bo_search.benchmark`); checked against the physics in
-  ``BENCHMARKS.md``.
+  ``BENCHMARKS.md`` ("Grasp search against the physics").
 
 The grasp misses (``None``) when either finger's rays hit nothing on the target, or when a finger starts inside
 the target (Bullet then reports hits at fraction 0). Rays whose first hit is another body count as no hit for that ray.

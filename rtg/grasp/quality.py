@@ -468,10 +468,10 @@ def evaluate_grasp(
         torque_scale: 1/metres; default 1 / :func:`characteristic_length` of the body.
         open_width: jaw opening before closing, metres.
         n_edges, soft_fingers, torsion_radius: wrench model (:func:`ferrari_canny`). ``n_edges=4`` makes
-            each hull about 5× cheaper, but its inscribed cone (half angle atan(μ cos 45°)) rejects contacts
+            each hull cheaper, but its inscribed cone (half angle atan(μ cos 45°)) rejects contacts
             that 8 edges (atan(μ cos 22.5°)) accept.
         pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`); ray casts against
-            convex meshes cost ≈ 20 µs each, so ``pad_rays=2`` halves the ray time.
+            convex meshes dominate the contact time, so ``pad_rays=2`` halves the ray time.
         normal_model: contact normals, ``"patch"`` (default), ``"pad"`` or ``"crease"`` (:mod:`rtg.grasp.contacts`).
 
     Returns:

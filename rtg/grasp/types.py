@@ -1,6 +1,6 @@
 """Grasp types shared by every stage: the image grasp and the 6-D gripper pose of the Panda hand.
 
-Conventions (DESIGN.md): metres, radians; camera frame OpenCV (x right, y down, z forward); quaternions
+Conventions (``docs/architecture.md``): metres, radians; camera frame OpenCV (x right, y down, z forward); quaternions
 (x, y, z, w) as PyBullet. The gripper frame is the Panda TCP frame (``panda_grasptarget``, link 11):
 +z is the approach direction (out of the palm towards the fingertips), +y the jaw axis along which the
 fingers close, +x = y × z the finger-pad width direction.

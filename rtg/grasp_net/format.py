@@ -1,6 +1,6 @@
 """The Dex-Net-format HDF5 layout: field names, shapes, dtypes, attributes and split names.
 
-One HDF5 file mirrors the Dex-Net 2.0 GQ-CNN tensors (see DESIGN.md, "Dex-Net-format HDF5"):
+One HDF5 file mirrors the Dex-Net 2.0 GQ-CNN tensors (Mahler et al. 2017, "Dex-Net 2.0"):
 
 =========================  ======================  ====================================================
 dataset                    shape, dtype            meaning

@@ -25,13 +25,13 @@ perturbations, exactly as :func:`rtg.grasp.quality.evaluate_grasp` (same distrib
 random draws — :func:`label_grasps` equals it grasp by grasp) but with the ray casts of all grasps of an
 image in one batch.
 
-Speed (``rtg bench dataset``; ~470 labelled grasps per CPU-second on this project's CPU): the world's own
+Speed (``rtg bench dataset``; figures in BENCHMARKS.md, "Dataset generation"): the world's own
 episode camera is shrunk to 8×8 so that ``World.reset`` does not render 640×480; each dataset image renders
 only the window around the object's projected AABB (:func:`render_window`, an off-axis frustum whose pixels
 equal the full render's to ~1e-6 m), ~15× fewer pixels than the full image; grasp poses are computed
 vectorised (:func:`grasp_poses`); colliding grasps skip the metric; the robust metric uses 8 samples,
-2×2 rays per finger pad and one ``rayTestBatch`` for all grasps of an image. About 45 % of the time is then
-the wrench metrics (Qhull), 20 % rendering, 12 % scene resets, 11 % sampling, 9 % collision checks.
+2×2 rays per finger pad and one ``rayTestBatch`` for all grasps of an image. The wrench metrics (Qhull) then
+take the largest share of the time (``rtg bench dataset``'s ``seconds_per_grasp_by_stage``).
 
 Determinism: shard k draws everything from ``np.random.SeedSequence([seed, k])`` and builds its own
 PyBullet world, so the arrays depend only on the config, never on the number of workers or on the order in

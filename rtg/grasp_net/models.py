@@ -174,15 +174,15 @@ ARCHITECTURES: dict[str, GQCNNConfig] = {
         fc_merge=1024,
     ),
     # rtg's CPU variant: pooled after every conv, narrow, no LRN; ~65x fewer FLOPs than gqcnn-2.0.
-    # Chosen by `rtg bench net` among candidates (see BENCHMARKS.md); the default of the shipped checkpoint.
+    # Chosen by `rtg bench net` among candidates (BENCHMARKS.md, "Grasp-quality network"); the shipped default.
     "gqcnn-cpu": GQCNNConfig(
         convs=((5, 16, 2, False), (3, 32, 2, False), (3, 32, 2, False)),
         fc_image=128,
         fc_pose=16,
         fc_merge=128,
     ),
-    # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters at 0.9x the training
-    # samples/s on one core (the extra work is in the small 8x8 / fc layers); measured no more accurate.
+    # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters (the extra work is in the
+    # small 8x8 / fc layers); no more accurate (BENCHMARKS.md, "Grasp-quality network").
     "gqcnn-cpu-wide": GQCNNConfig(
         convs=((5, 16, 2, False), (3, 32, 2, False), (3, 64, 2, False)),
         fc_image=256,

@@ -1,6 +1,6 @@
 """The Franka Panda: inverse kinematics, joint and Cartesian control, the parallel-jaw gripper.
 
-Facts (REFERENCES.md): ``pybullet_data/franka_panda/panda.urdf`` has arm joints 0–6, finger joints 9 and 10
+Facts (read from the URDF): ``pybullet_data/franka_panda/panda.urdf`` has arm joints 0–6, finger joints 9 and 10
 (0–0.04 m each, ``<mimic>`` ignored so both are driven), link 11 the TCP 0.105 m beyond the hand. IK returns
 one value per movable joint (9); null-space lists have length 9.
 

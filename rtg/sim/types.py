@@ -1,6 +1,6 @@
 """Plain data types that the simulator hands to every later stage.
 
-These are the only ``rtg.sim`` names that other stages may import (see DESIGN.md): an :class:`Observation`
+These are the only ``rtg.sim`` names that other stages may import (``docs/architecture.md``): an :class:`Observation`
 is what a real RGB-D camera would give, plus ground truth (segmentation, object list) for evaluation.
 """
 

@@ -1,6 +1,6 @@
 """Reaching motion: impedance DMP learned from demonstrations, optimised by a NumPy iLQR.
 
-See DESIGN.md (``rtg.trajectory``) and the module docstrings of :mod:`rtg.trajectory.dmp`,
+See ``docs/architecture.md`` (the reach stage) and the module docstrings of :mod:`rtg.trajectory.dmp`,
 :mod:`rtg.trajectory.ilqr` and :mod:`rtg.trajectory.reaching`.
 """
 

@@ -8,7 +8,7 @@ derivative for all t in one :class:`CostDerivatives`.
 Terms:
 
 * :class:`QuadraticCost` — Σ ½(x−x_ref)ᵀQ(x−x_ref) + ½(u−u_ref)ᵀR(u−u_ref) + ½(x_T−x_ref,T)ᵀQf(x_T−x_ref,T)
-  (DESIGN.md), Q/R optionally time-varying;
+  (the iLQR tracking cost), Q/R optionally time-varying;
 * constraint penalties on a 3-vector slice of the state (position or velocity): ½ w Σ_t Σ_c max(0, −d_c)²
   where d_c is a signed distance that is ≥ 0 where the constraint holds with its margin —
   :class:`HalfSpaceCost` (the table plane, the workspace box), :class:`SphereObstacleCost`,

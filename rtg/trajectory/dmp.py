@@ -1,7 +1,7 @@
 """Impedance-form dynamic movement primitive for the reaching motion (Cartesian TCP position, 3-D).
 
 The slides' forward model M ẍ + C ẋ + K(x − x_g) = f(s) + u is Ijspeert's DMP (Neural Computation 2013)
-τż = α_z(β_z(g − y) − z) + f, τẏ = z written as an impedance: M = τ², C = α_z τ, K = α_z β_z (REFERENCES.md),
+τż = α_z(β_z(g − y) − z) + f, τẏ = z written as an impedance: M = τ², C = α_z τ, K = α_z β_z,
 with α_z = 25 and β_z = α_z / 4 (critical damping). τ is the movement duration.
 
 * **Phase.** τṡ = −α_s s, s(0) = 1, α_s = −ln 0.01 so that s(τ) = 0.01. The forcing term carries the factor s,

@@ -36,8 +36,8 @@ discrete-time LQR, the step α = 1 is accepted, and the next backward pass finds
 iteration (two backward passes, as Crocoddyl's DDP). With Tassa's μ = 1 start the same problem takes a few
 iterations while μ decays to 0.
 
-Cost of the sweep (nx = 6, nu = 3, measured on the shared 2-core dev box, numpy 2.4 / scipy 1.17): ≈ 5.2 µs per
-step before the rewrite of _backward (views + ``Ftᵀ V F`` + ``dposv`` + explicit V), ≈ 2.4 µs per step now.
+The backward sweep works on views, forms ``Ftᵀ V F`` once, solves with ``dposv`` and keeps V explicit; its
+speed against Crocoddyl is in BENCHMARKS.md ("Reaching").
 """
 
 from __future__ import annotations
