@@ -26,8 +26,8 @@ object's characteristic length):
   rays per pad sample a tip's faces at random. On the star the hand's close-and-lift agrees with
   ``"crease"``'s force closure more often than with ``"patch"``'s (:mod:`rtg.bo_search.physics_check`,
   ``rtg bench bo-physics``). The labels keep ``"patch"``: on the dataset's
-  objects it is the more precise of the two (BENCHMARKS.md, "Dataset generation"), and a planner acts on its
-  top-rated grasps.
+  objects it is the more precise of the two (BENCHMARKS.md, "Contact normals of the labels"), and a planner
+  acts on its top-rated grasps.
 
 * 2-D: ``(x, y)`` of the TCP in the object frame over the object's AABB ± 1 cm; the jaw axis along the
   object's y; the TCP 3 cm below the object's top, but not below its mid-height (z = max(top − 0.03, 0)).
