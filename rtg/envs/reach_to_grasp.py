@@ -133,6 +133,7 @@ class ReachToGraspEnv(gym.Env):
         }
 
     def step(self, action):
+        from rtg.grasp import image_grasp_to_pose
         from rtg.pipeline.config import EpisodeResult
         from rtg.pipeline.episode import StageFailed, reach_and_grasp
 
@@ -149,7 +150,8 @@ class ReachToGraspEnv(gym.Env):
             res.failed_stage, res.reason = "discovered", "no object in the scene matches the query"
         else:
             try:
-                reach_and_grasp(self.episode_config, self._world, self._obs, a, st["obstacles"],
+                pose = image_grasp_to_pose(a, self._obs.K)
+                reach_and_grasp(self.episode_config, self._world, self._obs, pose, st["obstacles"],
                                 self._world.object_ids[st["target"].id], res)
             except StageFailed as f:
                 res.failed_stage, res.reason = f.stage, f.reason

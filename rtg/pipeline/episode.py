@@ -185,7 +185,7 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
     region = None if config.use_mask else _table_region(obs)
     plan = planner.plan(obs.depth, obs.K, obs.rgb, query=Query.parse(query), rng=rng, region=region)
     for stage, keys in (("discover", ("validate", "discover", "select")), ("load_model", ("model",)),
-                        ("plan", ("search", "pose"))):
+                        ("plan", ("view", "search", "pose"))):
         timings[stage] = timings.get(stage, 0.0) + sum(plan.timings.get(k, 0.0) for k in keys)
     if plan.detection is None:
         raise StageFailed("discovered", f"no detection matches {query!r}: {plan.reason}")
@@ -204,11 +204,11 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
         recorder.add_title(draw_detection_and_grasp(obs.rgb, plan.detection.mask, grasp, obs.K))
     res.quality = float(plan.quality)
     res.quality_evaluations = plan.evaluations
-    reach_and_grasp(config, world, obs, grasp, obstacles_from_detections(plan.detections, plan.detection, obs),
-                    world.object_ids[target.id], res)
+    reach_and_grasp(config, world, obs, plan.pose_camera,
+                    obstacles_from_detections(plan.detections, plan.detection, obs), world.object_ids[target.id], res)
 
 
-def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstacles, target_body: int,
+def reach_and_grasp(config: EpisodeConfig, world, obs, pose_camera, obstacles, target_body: int,
                     res: EpisodeResult) -> None:
     """Stages 4–5 for a given image grasp: pre-grasp reach, then approach, close, lift, hold.
 
@@ -216,16 +216,16 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, grasp: np.ndarray, obstac
     stage failure on the first stage that fails. Used by :func:`run_episode` and the gymnasium env.
 
     Args:
-        grasp: (4,) image grasp [u px, v px, z m, θ rad] in ``obs``'s camera.
+        pose_camera: the planned TCP pose (:class:`rtg.grasp.GripperPose`) in ``obs``'s camera frame (an
+            image grasp gives one through :func:`rtg.grasp.image_grasp_to_pose` with ``T_world_cam=None``).
         obstacles: ``rtg.trajectory.reaching.Obstacles`` to avoid on the way to the pre-grasp pose.
         target_body: PyBullet body id of the object to lift.
     """
-    from rtg.grasp import image_grasp_to_pose
     from rtg.pipeline.execute import choose_jaw_orientation, execute_grasp, reachable_approach
     from rtg.trajectory.execute import execute_reach
 
     timings = res.timings
-    pose = image_grasp_to_pose(np.asarray(grasp, float), obs.K, obs.T_world_cam)
+    pose = pose_camera.transformed(obs.T_world_cam, frame="world")
     _, q_home = world.robot.tcp_pose()
     quat = choose_jaw_orientation(np.asarray(pose.quaternion), q_home)
     position = np.asarray(pose.position, float)

@@ -29,14 +29,19 @@ import numpy as np
 
 from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspSearchConfig, plan_grasp
 from rtg.detect.discovery import DiscoveryConfig, GrabCutDiscovery
+from rtg.detect.geometry import Plane
 from rtg.detect.query import Query, select
 from rtg.detect.types import Detection
-from rtg.errors import ConfigError, DetectionError, DetectionFailed, InputError, SearchError
-from rtg.grasp.geometry import check_intrinsics, image_grasp_to_pose
+from rtg.errors import ConfigError, DetectionError, DetectionFailed, GraspError, InputError, SearchError
+from rtg.grasp.geometry import check_intrinsics, image_grasp_to_pose, pose_to_image_grasp
 from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp
 from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
+from rtg.planning.virtual_view import VirtualView, top_down_view, view_tilt_deg
 
-__all__ = ["PlannerConfig", "Planner", "PlanResult", "Located"]
+__all__ = ["PlannerConfig", "Planner", "PlanResult", "Located", "VIEWS"]
+
+#: Where :class:`Planner` may search the grasp (:attr:`PlannerConfig.view`).
+VIEWS = ("auto", "camera", "top_down")
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,13 @@ class PlannerConfig:
         train_fx: focal length of the network's training camera, pixels.
         train_crop_size: side of the network's full-resolution training crop, pixels (Dex-Net: 96).
         max_pixel_aspect_error: largest accepted |fx / fy − 1| (the crop is scaled by fx).
+        view: where the grasp is searched: ``"auto"`` (the camera's own image when it looks at the table
+            within ``max_camera_tilt_deg`` of the table's normal, else a virtual top-down view), ``"camera"``
+            (always the camera's image) or ``"top_down"`` (always the virtual view; :mod:`rtg.planning.virtual_view`).
+        max_camera_tilt_deg: the largest angle between the optical axis and the table's normal, degrees, at which
+            ``view="auto"`` plans in the camera's own image (the network's training views lie within 20°).
+        virtual_distance: height of the virtual top-down camera above the table, metres (the training camera's
+            distance).
         discovery: settings of :class:`rtg.detect.GrabCutDiscovery`.
         grasp_search: settings of :func:`rtg.bo_search.plan_grasp`.
     """
@@ -64,6 +76,9 @@ class PlannerConfig:
     train_fx: float = 525.0
     train_crop_size: int = 96
     max_pixel_aspect_error: float = 0.05
+    view: str = "auto"
+    max_camera_tilt_deg: float = 25.0
+    virtual_distance: float = 0.70
     discovery: DiscoveryConfig = DiscoveryConfig()
     grasp_search: GraspSearchConfig = GraspSearchConfig()
 
@@ -89,6 +104,14 @@ class PlannerConfig:
         if not (isinstance(self.max_pixel_aspect_error, (int, float)) and 0 <= self.max_pixel_aspect_error < 1):
             raise ConfigError(f"PlannerConfig.max_pixel_aspect_error: expected in [0, 1), found "
                               f"{self.max_pixel_aspect_error!r}")
+        if self.view not in VIEWS:
+            raise ConfigError(f"PlannerConfig.view: expected one of {', '.join(VIEWS)}, found {self.view!r}")
+        if not (isinstance(self.max_camera_tilt_deg, (int, float)) and 0 <= self.max_camera_tilt_deg < 90):
+            raise ConfigError(f"PlannerConfig.max_camera_tilt_deg: expected in [0, 90) degrees, found "
+                              f"{self.max_camera_tilt_deg!r}")
+        if not (isinstance(self.virtual_distance, (int, float)) and 0.1 <= self.virtual_distance <= 3.0):
+            raise ConfigError(f"PlannerConfig.virtual_distance: expected in [0.1, 3] m, found "
+                              f"{self.virtual_distance!r}")
         if not isinstance(self.discovery, DiscoveryConfig):
             raise ConfigError(f"PlannerConfig.discovery: expected a DiscoveryConfig, found "
                               f"{type(self.discovery).__name__}")
@@ -107,6 +130,7 @@ class Located:
         reason: why there is no target (None when there is one).
         query: the query's description.
         timings: seconds per stage run: ``validate``, ``discover``, ``select``.
+        plane: the supporting table's plane in the camera frame (None when it was not found).
     """
 
     detections: list[Detection]
@@ -114,6 +138,7 @@ class Located:
     reason: str | None
     query: str
     timings: dict[str, float] = field(default_factory=dict)
+    plane: Plane | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,21 +147,31 @@ class PlanResult:
 
     Attributes:
         grasp: the best image grasp (u px column, v px row, z m along the optical axis, θ rad in
-            [−π/2, π/2)), in the input image's pixels; None when there is no grasp.
+            [−π/2, π/2)), in the input image's pixels; None when there is no grasp. In a top-down view it is
+            the projection of the 6-D grasp into the input image (its approach is then ``pose_camera``'s +z,
+            not the optical axis).
         quality: the GQ-CNN's success probability of ``grasp`` in [0, 1]; None without a grasp.
         pose_camera: the 6-D Panda TCP pose of ``grasp`` in the camera frame (OpenCV axes, metres; +z
             approach along the optical axis, +y jaw axis), width = the gripper opening; None without a grasp.
         detection: the selected target (mask, bbox, area_px, ...); None when no object was selected.
         detections: every object discovered, left to right.
         timings: seconds per stage: ``load`` (files only), ``validate``, ``model``, ``discover``, ``select``,
-            ``search``, ``pose``, ``total`` (the sum of the stages run).
+            ``view`` (top-down view only), ``search``, ``pose``, ``total`` (the sum of the stages run).
         reason: why there is no grasp (None when there is one).
         K: (3, 3) float64 intrinsics used, pixels.
         crop_size: full-resolution crop side used for the network, pixels (:mod:`rtg.planning.scoring`).
         jaw_width_px: the jaw opening at the grasp depth in pixels (``gripper_width · fx / z``); None
             without a grasp.
-        search: the :class:`rtg.bo_search.GraspPlan` (every grasp tried); None when the search did not run.
+        search: the :class:`rtg.bo_search.GraspPlan` (every grasp tried, in the view's pixels); None when the
+            search did not run.
         query: the query's description.
+        view: where the grasp was searched: ``"camera"`` (the input image) or ``"top_down"`` (a virtual view
+            looking down the table's normal, :mod:`rtg.planning.virtual_view`).
+        camera_tilt_deg: angle between the optical axis and the table's normal, degrees (None without a table).
+        view_grasp: the grasp in the view's own pixels (equal to ``grasp`` in the camera view).
+        view_K: (3, 3) intrinsics of the view, pixels (``K`` in the camera view).
+        T_camera_view: (4, 4) transform from the view's camera frame to the input camera's frame (identity in
+            the camera view).
     """
 
     grasp: ImageGrasp | None
@@ -151,6 +186,11 @@ class PlanResult:
     jaw_width_px: float | None = None
     search: Any = None
     query: str = ""
+    view: str = "camera"
+    camera_tilt_deg: float | None = None
+    view_grasp: ImageGrasp | None = None
+    view_K: np.ndarray | None = None
+    T_camera_view: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
@@ -167,13 +207,15 @@ class PlanResult:
 
         Keys: ``grasp`` {``u``, ``v``, ``z``, ``theta``, ``quality``} (or null), ``pose_camera``
         {``position`` (3,) m, ``quaternion`` (4,) xyzw} (or null), ``detection`` {``bbox`` [x0, y0, x1, y1]
-        (x1, y1 exclusive), ``area_px``} (or null), ``timings`` {stage: seconds}, and ``reason`` when there
-        is no grasp.
+        (x1, y1 exclusive), ``area_px``} (or null), ``view`` {``name`` ("camera" | "top_down"),
+        ``camera_tilt_deg`` (or null)}, ``timings`` {stage: seconds}, and ``reason`` when there is no grasp.
         """
         out: dict[str, Any] = {
             "grasp": None,
             "pose_camera": None,
             "detection": None,
+            "view": {"name": self.view,
+                     "camera_tilt_deg": None if self.camera_tilt_deg is None else float(self.camera_tilt_deg)},
             "timings": {k: float(v) for k, v in self.timings.items()},
         }
         if self.grasp is not None and self.pose_camera is not None and self.quality is not None:
@@ -229,6 +271,17 @@ def _check_color(color: object, shape: tuple[int, int]) -> np.ndarray | None:
             color = np.clip(np.nan_to_num(color) * 255.0 + 0.5, 0, 255)
         color = np.clip(color, 0, 255).astype(np.uint8)
     return np.ascontiguousarray(color)
+
+
+def _project_pose(pose: GripperPose, K: np.ndarray) -> ImageGrasp:
+    """The image grasp that a camera-frame pose projects to (centre, depth, jaw-axis angle)."""
+    try:
+        u, v, z, theta = (float(x) for x in pose_to_image_grasp(pose, K))
+    except GraspError:  # the jaw axis points along the viewing ray: no image angle
+        p = np.asarray(pose.position, dtype=np.float64)
+        u, v = float(K[0, 0] * p[0] / p[2] + K[0, 2]), float(K[1, 1] * p[1] / p[2] + K[1, 2])
+        z, theta = float(p[2]), 0.0
+    return ImageGrasp(u=u, v=v, z=z, theta=theta)
 
 
 class Planner:
@@ -333,9 +386,11 @@ class Planner:
                                   max_pixel_aspect_error=cfg.max_pixel_aspect_error, out_size=int(qm.image_size))
         timings["model"] = time.perf_counter() - t1
 
+        view: dict[str, Any] = {"view": "camera", "camera_tilt_deg": None}
+
         def finish(reason: str | None, *, located: Located | None = None, grasp: ImageGrasp | None = None,
                    quality: float | None = None, pose: GripperPose | None = None, jaw_px: float | None = None,
-                   gp: Any = None) -> PlanResult:
+                   gp: Any = None, view_grasp: ImageGrasp | None = None) -> PlanResult:
             if located is not None:
                 timings.update({k: v for k, v in located.timings.items() if k != "validate"})
             timings["total"] = sum(v for k, v in timings.items() if k != "total")
@@ -343,31 +398,67 @@ class Planner:
                               detection=None if located is None else located.target,
                               detections=[] if located is None else list(located.detections), timings=dict(timings),
                               reason=reason, K=K, crop_size=crop_size, jaw_width_px=jaw_px, search=gp,
-                              query=q.describe())
+                              query=q.describe(), view_grasp=view_grasp, view_K=view.get("K", K),
+                              T_camera_view=view.get("T", np.eye(4)), view=view["view"],
+                              camera_tilt_deg=view["camera_tilt_deg"])
 
         loc = self._locate(depth, K, color, q, gen, {})
+        if loc.plane is not None:
+            view["camera_tilt_deg"] = view_tilt_deg(loc.plane.normal)
         if loc.target is None:
             return finish(f"no grasp: {loc.reason}", located=loc)
+        mask = loc.target.mask if region is None else region
+        where = "the target's mask" if region is None else "the search region"
 
         t = time.perf_counter()
-        quality_fn = make_quality_fn(qm, depth, crop_size)
-        mask = loc.target.mask if region is None else region
+        s_depth, s_K, s_mask, s_crop = depth, K, mask, crop_size
+        tilt = view["camera_tilt_deg"]
+        if cfg.view == "top_down" or (cfg.view == "auto" and tilt is not None and tilt > cfg.max_camera_tilt_deg):
+            if loc.plane is None:
+                return finish("no grasp: a top-down view needs the table's plane, which was not found", located=loc)
+            vv = self._top_down(depth, K, loc)
+            s_depth, s_K, s_mask = vv.depth, vv.K, vv.mask(mask)
+            s_crop = crop_size_for(vv.K, train_fx=cfg.train_fx, train_crop_size=cfg.train_crop_size,
+                                   max_pixel_aspect_error=cfg.max_pixel_aspect_error, out_size=int(qm.image_size))
+            view.update(view="top_down", K=vv.K, T=vv.T_camera_view)
+            if not s_mask.any():
+                timings["view"] = time.perf_counter() - t
+                return finish(f"no grasp: {where} has no pixel in the top-down view", located=loc)
+            timings["view"] = time.perf_counter() - t
+            t = time.perf_counter()
+        quality_fn = make_quality_fn(qm, s_depth, s_crop)
         try:
-            gp = plan_grasp(depth, mask, quality_fn, method=cfg.search, budget=int(cfg.budget), rng=gen, K=K,
+            gp = plan_grasp(s_depth, s_mask, quality_fn, method=cfg.search, budget=int(cfg.budget), rng=gen, K=s_K,
                             config=cfg.grasp_search, **search_kwargs)
         except SearchError as exc:
             timings["search"] = time.perf_counter() - t
-            where = "the target's mask" if region is None else "the search region"
             return finish(f"no grasp: no grasp inside {where} could be evaluated: {exc}", located=loc)
         timings["search"] = time.perf_counter() - t
 
         t = time.perf_counter()
         u, v, z, theta = (float(x) for x in gp.grasp)
-        grasp = ImageGrasp(u=u, v=v, z=z, theta=theta)
-        pose = image_grasp_to_pose(grasp, K, None, width=cfg.gripper_width)
-        jaw_px = float(cfg.gripper_width * K[0, 0] / z)
+        view_grasp = ImageGrasp(u=u, v=v, z=z, theta=theta)
+        pose = image_grasp_to_pose(view_grasp, s_K, None, width=cfg.gripper_width)
+        grasp = view_grasp
+        if view["view"] == "top_down":
+            pose = pose.transformed(view["T"], frame="camera")
+            grasp = _project_pose(pose, K)
+        jaw_px = float(cfg.gripper_width * K[0, 0] / grasp.z)
         timings["pose"] = time.perf_counter() - t
-        return finish(None, located=loc, grasp=grasp, quality=float(gp.quality), pose=pose, jaw_px=jaw_px, gp=gp)
+        return finish(None, located=loc, grasp=grasp, quality=float(gp.quality), pose=pose, jaw_px=jaw_px, gp=gp,
+                      view_grasp=view_grasp)
+
+    def _top_down(self, depth: np.ndarray, K: np.ndarray, loc: Located) -> VirtualView:
+        """The virtual top-down view centred on the target (:mod:`rtg.planning.virtual_view`)."""
+        assert loc.plane is not None and loc.target is not None
+        center = np.asarray(loc.target.centroid_cam, dtype=np.float64)
+        if not np.all(np.isfinite(center)):  # no 3-D centroid: the mean of the target's valid points
+            v, u = np.nonzero(loc.target.mask & np.isfinite(depth))
+            z = depth[v, u].astype(np.float64)
+            center = np.array([np.mean((u - K[0, 2]) * z / K[0, 0]), np.mean((v - K[1, 2]) * z / K[1, 1]), np.mean(z)])
+        return top_down_view(depth, K, loc.plane.normal, loc.plane.offset, center,
+                             distance=self.config.virtual_distance, focal=self.config.train_fx,
+                             shape=(480, 640))
 
     # ------------------------------------------------------------------ internals
     @staticmethod
@@ -387,15 +478,18 @@ class Planner:
 
     def _locate(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None, q: Query,
                 gen: np.random.Generator, timings: dict[str, float]) -> Located:
+        plane: list[Plane | None] = [None]
+
         def done(reason: str | None, dets: list[Detection], target: Detection | None = None) -> Located:
             return Located(detections=list(dets), target=target, reason=reason, query=q.describe(),
-                           timings=dict(timings))
+                           timings=dict(timings), plane=plane[0])
 
         if not np.isfinite(depth).any():
             return done("the depth image has no valid pixel (all zero / NaN)", [])
         t = time.perf_counter()
         try:
-            dets = self.discovery.discover(color, depth, K, rng=gen)
+            found = self.discovery.run(color, depth, K, rng=gen)
+            dets, plane[0] = found.detections, found.plane
         except DetectionError as exc:
             timings["discover"] = time.perf_counter() - t
             return done(f"object discovery failed: {exc}", [])

@@ -80,6 +80,7 @@ def test_query_that_matches_nothing(model):
 
 
 def test_unreachable_grasp_reports_the_reach_stage():
+    from rtg.grasp import image_grasp_to_pose
     from rtg.pipeline.episode import StageFailed, reach_and_grasp
     from rtg.sim import SimConfig, World
     from rtg.trajectory.reaching import Obstacles
@@ -89,8 +90,8 @@ def test_unreachable_grasp_reports_the_reach_stage():
         res = EpisodeResult(seed=0)
         # a grasp 1.5 m below the table, far outside the workspace
         with pytest.raises(StageFailed) as info:
-            reach_and_grasp(EpisodeConfig(), w, obs, np.array([320.0, 240.0, 2.2, 0.0]), Obstacles(),
-                            w.object_ids[0], res)
+            pose = image_grasp_to_pose(np.array([320.0, 240.0, 2.2, 0.0]), obs.K)
+            reach_and_grasp(EpisodeConfig(), w, obs, pose, Obstacles(), w.object_ids[0], res)
         assert info.value.stage == "reached"
         assert res.attempted["reached"] and not res.reached
 

@@ -37,7 +37,8 @@ def test_cli_writes_json_and_picture(scene, files, model_path, capsys) -> None:
     assert rc == 0, err
     doc = json.loads((files / "r.json").read_text())
     assert json.loads(out) == doc == json.loads((out_dir / "plan.json").read_text())
-    assert set(doc) == {"grasp", "pose_camera", "detection", "timings"}
+    assert set(doc) == {"grasp", "pose_camera", "detection", "view", "timings"}
+    assert doc["view"]["name"] == "camera" and abs(doc["view"]["camera_tilt_deg"] - 18.0) < 2.0
     assert set(doc["grasp"]) == {"u", "v", "z", "theta", "quality"}
     assert set(doc["pose_camera"]) == {"position", "quaternion"} and len(doc["pose_camera"]["quaternion"]) == 4
     assert set(doc["detection"]) == {"bbox", "area_px"} and len(doc["detection"]["bbox"]) == 4

@@ -203,7 +203,7 @@ def test_no_grasp_results_say_why(scene, empty_scene, model) -> None:
     nocolor = plan(scene.depth, scene.K, None, query=Query(color=scene.colors[0]), model=model, search="cem", rng=0)
     assert nocolor.grasp is None and "no colour" in nocolor.reason
     doc = json.loads(json.dumps(miss.to_dict()))
-    assert set(doc) == {"grasp", "pose_camera", "detection", "timings", "reason"} and doc["grasp"] is None
+    assert set(doc) == {"grasp", "pose_camera", "detection", "view", "timings", "reason"} and doc["grasp"] is None
 
 
 def test_shipped_checkpoint_is_the_default(scene, model_path, tmp_path, monkeypatch) -> None:

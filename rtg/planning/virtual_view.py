@@ -1,0 +1,184 @@
+"""A virtual top-down view of the table, for cameras that look at it obliquely.
+
+The GQ-CNN was trained on views within about 20° of the table's normal, at 0.65–0.75 m: its crops show the
+object from above, with the gripper approaching along the optical axis. An oblique camera (a RealSense on a
+tripod looking across a table at 45°) shows the objects from the side, and its crops look like nothing the
+network has seen. Dex-Net's answer is to grasp from a camera above the table; when only the oblique camera
+exists, the planner re-projects its point cloud into a *virtual* camera that looks straight down the table's
+normal from the training distance, plans there, and maps the grasp back into the real camera's frame.
+
+Virtual camera (all in the real camera's frame, OpenCV axes, metres):
+
+* optical axis ``z_v = −n`` (n: the table's unit normal, towards the real camera);
+* centre ``C_v = c₀ + distance · n``, with c₀ the point of the table below ``center`` (the target's centroid);
+* ``x_v`` the real camera's x axis projected onto the table plane (the image keeps its left–right sense),
+  ``y_v = z_v × x_v``;
+* intrinsics ``fx = fy = focal``, principal point at the image centre.
+
+Every valid pixel of the real depth image is back-projected, moved into the virtual frame and projected
+with a z-buffer (the nearest point wins a pixel). Where the real camera saw the table at a grazing angle, one
+of its pixels covers several virtual pixels: each point is splatted over its footprint (its metric size across
+the ray, stretched by the ray's obliquity to the table, in virtual pixels; at most 7 × 7), and remaining
+single-pixel gaps are closed by the mean of their valid neighbours. What the real camera could not see (behind
+the objects) stays a hole, which the network's crop inpaints from the nearest valid pixel, as Dex-Net's planner
+does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from rtg.errors import InputError
+
+__all__ = ["VirtualView", "top_down_view", "view_tilt_deg"]
+
+
+@dataclass(frozen=True, eq=False)
+class VirtualView:
+    """A re-projected depth image and how it relates to the real camera.
+
+    Attributes:
+        depth: (h, w) float32 depth along the virtual optical axis, metres; NaN where nothing was seen.
+        K: (3, 3) float64 virtual intrinsics, pixels.
+        T_camera_view: (4, 4) float64 transform from the virtual camera's frame to the real camera's frame.
+        pixels: (H, W, 2) int64 virtual pixel (column, row) of each real pixel, −1 where it has none (no valid
+            depth, or outside the virtual image).
+    """
+
+    depth: np.ndarray
+    K: np.ndarray
+    T_camera_view: np.ndarray
+    pixels: np.ndarray
+
+    def mask(self, real_mask: np.ndarray, *, close_px: int = 2) -> np.ndarray:
+        """A real-image mask carried into the virtual image.
+
+        Args:
+            real_mask: (H, W) bool, real image pixels.
+            close_px: morphological closing radius, pixels, that fills the gaps between re-projected pixels.
+
+        Returns:
+            (h, w) bool, restricted to virtual pixels with a valid depth.
+        """
+        real_mask = np.asarray(real_mask, dtype=bool)
+        if real_mask.shape != self.pixels.shape[:2]:
+            raise InputError(f"mask: expected the real image's shape {self.pixels.shape[:2]}, found {real_mask.shape}")
+        px = self.pixels[real_mask]
+        px = px[px[:, 0] >= 0]
+        out = np.zeros(self.depth.shape, bool)
+        out[px[:, 1], px[:, 0]] = True
+        if close_px > 0 and out.any():
+            st = np.ones((2 * close_px + 1, 2 * close_px + 1), bool)
+            out = ndimage.binary_closing(np.pad(out, close_px + 1), structure=st)[close_px + 1:-close_px - 1,
+                                                                                 close_px + 1:-close_px - 1]
+        return out & np.isfinite(self.depth)
+
+
+def view_tilt_deg(normal: np.ndarray) -> float:
+    """Angle between a camera's optical axis (+z) and the direction down the table's normal, degrees.
+
+    Args:
+        normal: (3,) table normal in the camera frame, pointing towards the camera.
+    """
+    n = np.asarray(normal, dtype=np.float64)
+    n = n / np.linalg.norm(n)
+    return float(np.degrees(np.arccos(np.clip(-n[2], -1.0, 1.0))))
+
+
+def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: float, center: np.ndarray, *,
+                  distance: float = 0.70, focal: float = 525.0, shape: tuple[int, int] = (480, 640),
+                  fill_iterations: int = 2, max_splat_radius: int = 3) -> VirtualView:
+    """Re-project a depth image into a virtual camera looking straight down at the table.
+
+    Args:
+        depth: (H, W) float depth along the real optical axis, metres; NaN / ≤ 0 are holes.
+        K: (3, 3) real intrinsics, pixels.
+        normal: (3,) unit table normal in the real camera frame, towards the camera.
+        offset: d of the table plane ``n · p + d = 0``, metres (> 0: the camera's height above it).
+        center: (3,) point in the real camera frame, metres, that the virtual camera centres on (its foot on
+            the table is the principal point's ray).
+        distance: height of the virtual camera above the table, metres.
+        focal: virtual focal length fx = fy, pixels.
+        shape: virtual image (height, width), pixels.
+        fill_iterations: passes of single-pixel gap filling (mean of the valid 3 × 3 neighbours).
+        max_splat_radius: largest half-side of the square a real pixel is splatted over, virtual pixels.
+
+    Returns:
+        :class:`VirtualView`.
+
+    Raises:
+        InputError: shapes, a non-unit or degenerate normal, a non-positive distance or focal length.
+    """
+    depth = np.asarray(depth, dtype=np.float64)
+    K = np.asarray(K, dtype=np.float64)
+    n = np.asarray(normal, dtype=np.float64).reshape(-1)
+    c = np.asarray(center, dtype=np.float64).reshape(-1)
+    if depth.ndim != 2 or K.shape != (3, 3) or n.shape != (3,) or c.shape != (3,):
+        raise InputError(f"top_down_view: expected depth (H, W), K (3, 3), normal (3,), center (3,); found "
+                         f"{depth.shape}, {K.shape}, {n.shape}, {c.shape}")
+    if not (np.all(np.isfinite(n)) and abs(np.linalg.norm(n) - 1.0) < 1e-6 and np.all(np.isfinite(c))):
+        raise InputError(f"top_down_view: expected a finite unit normal and centre, found {n}, {c}")
+    if not (distance > 0 and focal > 0 and len(shape) == 2 and min(shape) >= 8):
+        raise InputError(f"top_down_view: expected distance > 0 m, focal > 0 px, shape >= 8 px; found "
+                         f"{distance}, {focal}, {shape}")
+    h, w = int(shape[0]), int(shape[1])
+    # the virtual camera's axes and centre, in the real camera frame
+    z_v = -n
+    x_v = np.array([1.0, 0.0, 0.0]) - z_v[0] * z_v
+    if np.linalg.norm(x_v) < 1e-6:  # the real x axis is along the normal: take the real y axis instead
+        x_v = np.array([0.0, 1.0, 0.0]) - z_v[1] * z_v
+    x_v /= np.linalg.norm(x_v)
+    y_v = np.cross(z_v, x_v)
+    c0 = c - (n @ c + float(offset)) * n
+    C_v = c0 + distance * n
+    R = np.column_stack([x_v, y_v, z_v])  # virtual → real rotation
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, C_v
+    Kv = np.array([[focal, 0.0, (w - 1) / 2.0], [0.0, focal, (h - 1) / 2.0], [0.0, 0.0, 1.0]])
+
+    H, W = depth.shape
+    valid = np.isfinite(depth) & (depth > 0)
+    v, u = np.nonzero(valid)
+    z = depth[v, u]
+    pts = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z])
+    pv = (pts - C_v) @ R  # real → virtual: R^T (p − C_v), row-wise
+    pixels = np.full((H, W, 2), -1, np.int64)
+    out = np.full(h * w, np.inf)
+    front = pv[:, 2] > 1e-6
+    if front.any():
+        pf, zf = pv[front], pv[front, 2]
+        uf = Kv[0, 0] * pf[:, 0] / zf + Kv[0, 2]
+        vf = Kv[1, 1] * pf[:, 1] / zf + Kv[1, 2]
+        uu, vv = np.rint(uf).astype(np.int64), np.rint(vf).astype(np.int64)
+        inside = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
+        rows, cols = v[front][inside], u[front][inside]
+        pixels[rows, cols, 0], pixels[rows, cols, 1] = uu[inside], vv[inside]
+        # each real pixel covers z / fx metres across its ray, stretched by 1 / |cos| where the ray grazes the
+        # table: splat it over that footprint in virtual pixels (nearest point wins), at most a 7 × 7 square
+        ray = pts[front] / np.linalg.norm(pts[front], axis=1, keepdims=True)
+        cos = np.maximum(np.abs(ray @ n), 0.2)
+        size = (pts[front, 2] / K[0, 0]) / cos * Kv[0, 0] / zf
+        radius = np.clip(np.ceil((size - 1.0) / 2.0), 0, max_splat_radius).astype(np.int64)
+        for r in range(int(radius.max(initial=0)) + 1):
+            for dv in range(-r, r + 1):
+                for du in range(-r, r + 1):
+                    if max(abs(du), abs(dv)) != r:
+                        continue
+                    sel = radius >= r
+                    us, vs = uu[sel] + du, vv[sel] + dv
+                    ok = (us >= 0) & (us < w) & (vs >= 0) & (vs < h)
+                    np.minimum.at(out, vs[ok] * w + us[ok], zf[sel][ok])
+    vd = out.reshape(h, w)
+    vd[~np.isfinite(vd)] = np.nan
+    for _ in range(max(0, int(fill_iterations))):
+        ok = np.isfinite(vd)
+        if ok.all() or not ok.any():
+            break
+        s = ndimage.uniform_filter(np.where(ok, vd, 0.0), size=3, mode="constant")
+        k = ndimage.uniform_filter(ok.astype(np.float64), size=3, mode="constant")
+        fill = ~ok & (k >= 4.0 / 9.0)  # a gap with at least 4 valid neighbours: between samples, not a hole
+        vd[fill] = s[fill] / k[fill]
+    return VirtualView(depth=vd.astype(np.float32), K=Kv, T_camera_view=T, pixels=pixels)
