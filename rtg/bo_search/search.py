@@ -41,6 +41,7 @@ from rtg.bo_search.acquisition import expected_improvement, srinivas_beta, ucb
 from rtg.bo_search.gp import GaussianProcess, GPConfig, _periods, as_bounds
 from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.errors import ConfigError, SearchError
+from rtg.rng import as_generator
 
 __all__ = ["SearchResult", "Search", "GPUCB", "ExpectedImprovement", "RandomSearch", "CEM", "fit_gmm",
            "initial_design", "imse_points", "warp_outputs", "WARPS", "UNINFORMED"]
@@ -124,14 +125,6 @@ class SearchResult:
         """1-based number of evaluations until ``best_so_far >= threshold``; ``None`` if never reached."""
         hit = np.nonzero(np.nan_to_num(self.best_so_far, nan=-np.inf) >= threshold)[0]
         return int(hit[0]) + 1 if hit.size else None
-
-
-def _as_rng(rng: object) -> np.random.Generator:
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
-        return np.random.default_rng(int(rng))
-    raise ConfigError(f"rng: expected a numpy.random.Generator or an int seed, found {type(rng).__name__}")
 
 
 def initial_design(n: int, d: int, rng: np.random.Generator, kind: str = "sobol") -> np.ndarray:
@@ -277,7 +270,7 @@ class Search:
         Raises:
             SearchError: the objective returned a wrong shape or ±inf, or NaN for every point.
         """
-        rng = _as_rng(rng)
+        rng = as_generator(rng)
         if not callable(objective):
             raise SearchError(f"objective: expected a callable X (n, d) -> (n,), found {type(objective).__name__}")
         U_hist = np.zeros((0, self.d))

@@ -8,7 +8,7 @@ target = select(dets, Query(color="red"))
 """
 
 from rtg.detect.discovery import DiscoveryConfig, DiscoveryResult, GrabCutDiscovery
-from rtg.detect.geometry import Plane, backproject, fit_table_plane
+from rtg.detect.geometry import Plane, fit_table_plane
 from rtg.detect.metrics import (
     PRF,
     Matching,
@@ -30,7 +30,6 @@ __all__ = [
     "Query",
     "select",
     "Plane",
-    "backproject",
     "fit_table_plane",
     "mask_iou",
     "iou_matrix",

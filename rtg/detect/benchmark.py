@@ -136,9 +136,9 @@ class _Acc:
 
 def _gt_geometry(depth: np.ndarray, K: np.ndarray, masks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Metric visible area (m²) and median 3-D point distance to the camera (m) of each ground-truth mask."""
-    from rtg.detect.geometry import backproject
+    from rtg.camera import backproject_image
 
-    pts = backproject(depth, K)
+    pts = backproject_image(depth, K)
     areas, dists = [], []
     for m in masks:
         p = pts[m]

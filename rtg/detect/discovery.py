@@ -29,19 +29,12 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
+from rtg.camera import backproject_image, check_depth, check_intrinsics, valid_mask
 from rtg.colors import dominant_color_name
-from rtg.detect.geometry import (
-    Plane,
-    backproject,
-    check_depth,
-    check_intrinsics,
-    check_rgb,
-    fit_table_plane,
-    surface_normals,
-    valid_mask,
-)
+from rtg.detect.geometry import Plane, check_rgb, fit_table_plane, surface_normals
 from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionError
+from rtg.rng import as_generator
 
 __all__ = ["DiscoveryConfig", "GrabCutDiscovery", "DiscoveryResult"]
 
@@ -197,16 +190,6 @@ class DiscoveryResult:
     height: np.ndarray
 
 
-def _as_rng(rng: np.random.Generator | int | None, default_seed: int) -> np.random.Generator:
-    if rng is None:
-        return np.random.default_rng(default_seed)
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
-        return np.random.default_rng(int(rng))
-    raise ConfigError(f"rng: expected a numpy Generator, an int seed or None, found {type(rng).__name__}")
-
-
 def _disk(radius: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
@@ -324,7 +307,7 @@ class GrabCutDiscovery:
         depth = check_depth(depth)
         rgb = check_rgb(rgb, depth.shape)
         K = check_intrinsics(K)
-        gen = _as_rng(rng, self.config.seed)
+        gen = as_generator(rng, default_seed=self.config.seed)
         return self._run(rgb, depth, K, gen)
 
     # ------------------------------------------------------------------ steps
@@ -340,7 +323,7 @@ class GrabCutDiscovery:
                 f"< {cfg.max_depth_m} m); cannot find the table"
             )
         depth = np.where(valid, depth, np.float32(np.nan))
-        points = backproject(depth, K)
+        points = backproject_image(depth, K)
         stride = max(1, int(np.sqrt(n_valid / (4 * cfg.ransac_samples))))
         sub = points[::stride, ::stride][valid[::stride, ::stride]]
         plane = fit_table_plane(
@@ -371,7 +354,7 @@ class GrabCutDiscovery:
                 filled = points
                 if not valid.all():
                     _, (ri, ci) = ndimage.distance_transform_edt(~valid, return_indices=True)
-                    filled = backproject(depth[ri, ci], K)
+                    filled = backproject_image(depth[ri, ci], K)
                 image = self._geometry_image(filled, plane.height(filled).astype(np.float32))
             masks, scores = self._refine_all(image, labels, height, valid, rng)
         else:

@@ -1,4 +1,6 @@
-"""Depth geometry for discovery: input checks, back-projection, the table plane, heights and normals.
+"""Depth geometry for discovery: the colour-image check, the table plane, heights and normals.
+
+Depth and intrinsics checks and back-projection live in :mod:`rtg.camera`.
 
 Everything here works in the camera frame (OpenCV: x right, y down, z forward, metres). A depth image is
 ``(H, W)`` float, metres along the optical axis; a pixel is *valid* when its depth is finite and positive.
@@ -14,11 +16,7 @@ from rtg.errors import DetectionError, InputError
 
 __all__ = [
     "Plane",
-    "check_depth",
-    "check_intrinsics",
     "check_rgb",
-    "backproject",
-    "valid_mask",
     "fit_table_plane",
     "surface_normals",
 ]
@@ -52,26 +50,6 @@ class Plane:
         return np.asarray(points, dtype=np.float64) @ self.normal + self.offset
 
 
-def check_depth(depth: object) -> np.ndarray:
-    """Validate a depth image and return it as float32 (a view when it already is one).
-
-    Raises:
-        InputError: not a 2-D floating array, or too small to hold an object.
-    """
-    if not isinstance(depth, np.ndarray):
-        raise InputError(f"depth: expected an (H, W) float numpy array, found {type(depth).__name__}")
-    if depth.ndim != 2:
-        raise InputError(f"depth: expected shape (H, W), found {depth.shape}")
-    if not np.issubdtype(depth.dtype, np.floating):
-        raise InputError(
-            f"depth: expected a floating dtype in metres (float32), found {depth.dtype}; "
-            "convert millimetre images with depth.astype(np.float32) / 1000"
-        )
-    if depth.shape[0] < 8 or depth.shape[1] < 8:
-        raise InputError(f"depth: expected at least 8x8 pixels, found {depth.shape}")
-    return np.asarray(depth, dtype=np.float32)
-
-
 def check_rgb(rgb: object, shape: tuple[int, int]) -> np.ndarray | None:
     """Validate a colour image against the depth image's shape.
 
@@ -100,50 +78,6 @@ def check_rgb(rgb: object, shape: tuple[int, int]) -> np.ndarray | None:
             raise InputError("rgb: a floating colour image must be finite and in [0, 1]")
         return np.ascontiguousarray(np.round(rgb * 255.0).astype(np.uint8))
     raise InputError(f"rgb: expected dtype uint8 (or float in [0, 1]), found {rgb.dtype}")
-
-
-def check_intrinsics(K: object) -> np.ndarray:
-    """Validate a pinhole intrinsic matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``.
-
-    Returns:
-        (3, 3) float64 copy.
-
-    Raises:
-        InputError: wrong shape, non-finite entries or non-positive focal lengths.
-    """
-    try:
-        Km = np.array(K, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"K: expected a (3, 3) float intrinsic matrix, found {type(K).__name__}") from exc
-    if Km.shape != (3, 3):
-        raise InputError(f"K: expected shape (3, 3), found {Km.shape}")
-    if not np.all(np.isfinite(Km)) or Km[0, 0] <= 0 or Km[1, 1] <= 0:
-        raise InputError(f"K: expected finite entries and fx, fy > 0, found fx={Km[0, 0]}, fy={Km[1, 1]}")
-    return Km
-
-
-def valid_mask(depth: np.ndarray, max_depth_m: float = np.inf) -> np.ndarray:
-    """(H, W) bool: depth finite, > 0 and below ``max_depth_m``."""
-    with np.errstate(invalid="ignore"):
-        return np.isfinite(depth) & (depth > 0.0) & (depth < max_depth_m)
-
-
-def backproject(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Back-project every pixel through the pinhole model.
-
-    Args:
-        depth: (H, W) float, metres along the optical axis (NaN / 0 where invalid).
-        K: (3, 3) intrinsics.
-
-    Returns:
-        (H, W, 3) float32 points in the camera frame, metres; NaN where the depth is invalid.
-    """
-    h, w = depth.shape
-    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-    z = np.where(valid_mask(depth), depth, np.nan).astype(np.float32)
-    u = ((np.arange(w, dtype=np.float32) - np.float32(cx)) / np.float32(fx))[None, :]
-    v = ((np.arange(h, dtype=np.float32) - np.float32(cy)) / np.float32(fy))[:, None]
-    return np.stack([u * z, v * z, z], axis=-1)
 
 
 def _plane_from_svd(points: np.ndarray) -> tuple[np.ndarray, float]:

@@ -7,10 +7,11 @@ jaw axis in [−π/2, π/2); a :class:`GripperPose` is the Panda TCP frame (+z a
 
 from __future__ import annotations
 
+from rtg.camera import backproject_pixels as backproject  # the old name; rtg.pipeline.episode still imports it
 from rtg.grasp.antipodal import AntipodalConfig, depth_edges, sample_antipodal
 from rtg.grasp.contacts import Contacts, find_contacts, find_contacts_batch, gripper_collides, pad_ray_offsets
 from rtg.grasp.crop import extract_crops, fill_depth_holes
-from rtg.grasp.geometry import backproject, image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
+from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
 from rtg.grasp.quality import (
     GraspQuality,
     characteristic_length,

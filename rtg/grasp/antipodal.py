@@ -31,9 +31,9 @@ from dataclasses import dataclass, fields
 import cv2
 import numpy as np
 
+from rtg.camera import check_intrinsics
 from rtg.errors import ConfigError, InputError
 from rtg.grasp.crop import fill_depth_holes
-from rtg.grasp.geometry import check_intrinsics
 from rtg.grasp.types import FINGER_THICKNESS, FINGER_TIP_Z, FINGER_WIDTH, PANDA_MAX_WIDTH, wrap_angle
 
 __all__ = ["AntipodalConfig", "sample_antipodal", "depth_edges"]

@@ -1,4 +1,4 @@
-"""Image grasp ↔ 6-D gripper pose, and pixel ↔ camera-point helpers.
+"""Image grasp ↔ 6-D gripper pose, and camera-point → pixel projection (back-projection: :mod:`rtg.camera`).
 
 Camera model: pinhole with intrinsics ``K = [[fx, s, cx], [0, fy, cy], [0, 0, 1]]`` (pixels), OpenCV camera
 frame (x right, y down, z forward), pixel centres at integer coordinates (u = column, v = row).
@@ -14,31 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from rtg.camera import backproject_pixels, check_intrinsics
 from rtg.errors import GraspError, InputError
 from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp, wrap_angle
 
 __all__ = [
-    "check_intrinsics",
     "project",
-    "backproject",
     "image_grasp_to_pose",
     "pose_to_image_grasp",
     "jaw_width_px",
 ]
-
-
-def check_intrinsics(K: np.ndarray, name: str = "K") -> np.ndarray:
-    """Validate a (3, 3) intrinsics matrix and return it as float64.
-
-    Raises:
-        InputError: wrong shape, non-finite entries, non-positive focal lengths or a last row other than (0, 0, 1).
-    """
-    K = np.asarray(K, dtype=np.float64)
-    if K.shape != (3, 3) or not np.all(np.isfinite(K)):
-        raise InputError(f"{name}: expected a finite (3, 3) intrinsics matrix, found shape {K.shape}")
-    if K[0, 0] <= 0 or K[1, 1] <= 0 or K[1, 0] != 0 or not np.allclose(K[2], [0.0, 0.0, 1.0]):
-        raise InputError(f"{name}: expected [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0, found {K.tolist()}")
-    return K
 
 
 def _check_T(T: np.ndarray, name: str = "T_world_cam") -> np.ndarray:
@@ -78,29 +63,6 @@ def project(points: np.ndarray, K: np.ndarray) -> np.ndarray:
     return uv[0] if single else uv
 
 
-def backproject(uv: np.ndarray, z: np.ndarray | float, K: np.ndarray) -> np.ndarray:
-    """Back-project pixels at given depths to camera-frame points.
-
-    Args:
-        uv: (N, 2) or (2,) pixel coordinates (u column, v row).
-        z: (N,) or scalar depth, metres along the optical axis.
-        K: (3, 3) intrinsics.
-
-    Returns:
-        (N, 3) or (3,) float64 points in the camera frame, metres.
-    """
-    K = check_intrinsics(K)
-    uv_arr = np.asarray(uv, dtype=np.float64)
-    single = uv_arr.ndim == 1
-    uv_arr = np.atleast_2d(uv_arr)
-    if uv_arr.shape[-1] != 2:
-        raise InputError(f"uv: expected shape (N, 2), found {np.shape(uv)}")
-    z_arr = np.broadcast_to(np.asarray(z, dtype=np.float64), (uv_arr.shape[0],))
-    rays = np.column_stack([uv_arr, np.ones(len(uv_arr))]) @ np.linalg.inv(K).T  # (N, 3), ray z = 1
-    pts = rays * z_arr[:, None]
-    return pts[0] if single else pts
-
-
 def _as_grasp_array(g: ImageGrasp | np.ndarray) -> np.ndarray:
     if isinstance(g, ImageGrasp):
         return g.to_array()
@@ -127,7 +89,7 @@ def image_grasp_to_pose(
     """
     u, v, z, theta = _as_grasp_array(g)
     K = check_intrinsics(K)
-    p_cam = backproject(np.array([u, v]), z, K)
+    p_cam = backproject_pixels(np.array([u, v]), z, K)
     # 3-D jaw direction d (d_z = 0) with K[:2, :2] d_xy ∝ (cos θ, sin θ).
     d_xy = np.linalg.solve(K[:2, :2], np.array([np.cos(theta), np.sin(theta)]))
     y_axis = np.array([d_xy[0], d_xy[1], 0.0])

@@ -20,34 +20,17 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from rtg.camera import Intrinsics, check_intrinsics, check_intrinsics_for_image
 from rtg.errors import InputError
 
 __all__ = ["Intrinsics", "load_depth", "load_color", "load_intrinsics", "check_intrinsics_for_image"]
 
 _NUMBERS = re.compile(r"^\s*[-+0-9.eE]+\s*(,\s*[-+0-9.eE]+\s*){3}$")
-
-
-@dataclass(frozen=True, eq=False)
-class Intrinsics:
-    """Pinhole intrinsics read from a file or a string.
-
-    Attributes:
-        K: (3, 3) float64 ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]``, pixels.
-        width: image width the intrinsics were calibrated for, pixels (None when the source does not say).
-        height: image height, pixels (None when the source does not say).
-        source: the file name or the string it came from (for error messages).
-    """
-
-    K: np.ndarray
-    width: int | None
-    height: int | None
-    source: str
 
 
 def _readable(path: str | os.PathLike[str], what: str) -> Path:
@@ -213,40 +196,5 @@ def load_intrinsics(spec: str | os.PathLike[str] | np.ndarray) -> Intrinsics:
         else:
             raise InputError(f"intrinsics {text!r}: expected a JSON / .intr file or 'fx,fy,cx,cy', found neither "
                              "an existing file nor four comma-separated numbers")
-    K = info.K
-    if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[1, 0] != 0 or not np.allclose(K[2], [0, 0, 1]):
-        raise InputError(f"intrinsics {info.source}: expected [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0, "
-                         f"found {K.tolist()}")
+    check_intrinsics(info.K, f"intrinsics {info.source}")
     return info
-
-
-def check_intrinsics_for_image(intr: Intrinsics | np.ndarray, shape: tuple[int, int],
-                               image_name: str = "depth image") -> np.ndarray:
-    """Check that intrinsics fit an image of the given size.
-
-    The principal point must lie inside the image, and a source that states the calibrated size (``.intr``
-    ``_width``/``_height``, a JSON with ``width``/``height``) must state this image's size.
-
-    Args:
-        intr: :class:`Intrinsics` or a (3, 3) array.
-        shape: (H, W) of the image.
-        image_name: how to call the image in messages (e.g. its file name).
-
-    Returns:
-        (3, 3) float64 K.
-
-    Raises:
-        InputError: the principal point outside the image, or a stated size other than the image's.
-    """
-    if not isinstance(intr, Intrinsics):
-        intr = load_intrinsics(np.asarray(intr, dtype=np.float64))
-    H, W = int(shape[0]), int(shape[1])
-    if intr.width is not None and intr.height is not None and (intr.width, intr.height) != (W, H):
-        raise InputError(f"intrinsics {intr.source}: calibrated for {intr.width}x{intr.height} (WxH), but {image_name} "
-                         f"is {W}x{H}; expected the same size (rescale fx, fy, cx, cy with the image)")
-    cx, cy = float(intr.K[0, 2]), float(intr.K[1, 2])
-    if not (0.0 <= cx <= W - 1 and 0.0 <= cy <= H - 1):
-        raise InputError(f"intrinsics {intr.source}: principal point (cx={cx:g}, cy={cy:g}) outside {image_name} of "
-                         f"{W}x{H} (WxH); expected cx in [0, {W - 1}], cy in [0, {H - 1}] (intrinsics of another "
-                         "image size?)")
-    return intr.K.copy()

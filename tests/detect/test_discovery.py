@@ -164,7 +164,7 @@ def test_bad_inputs(separate_scene):
     _, fr = separate_scene
     det = GrabCutDiscovery()
     with pytest.raises(InputError, match="depth"):
-        det.discover(fr.rgb, fr.depth[..., None], fr.K)
+        det.discover(fr.rgb, np.stack([fr.depth, fr.depth], axis=-1), fr.K)
     with pytest.raises(InputError, match="depth"):
         det.discover(fr.rgb, (fr.depth * 1000).astype(np.uint16), fr.K)
     with pytest.raises(InputError, match="rgb"):

@@ -1,39 +1,16 @@
-"""Back-projection, the robust plane fit and surface normals against closed forms."""
+"""The robust plane fit and surface normals against closed forms; the colour-image check."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from rtg.detect.geometry import (
-    backproject,
-    check_depth,
-    check_intrinsics,
-    check_rgb,
-    fit_table_plane,
-    surface_normals,
-)
+from rtg.camera import backproject_image
+from rtg.detect.geometry import check_rgb, fit_table_plane, surface_normals
 from rtg.detect.synthetic import SyntheticScene, render_scene
 from rtg.errors import DetectionError, InputError
 
 K = np.array([[500.0, 0.0, 31.5], [0.0, 480.0, 23.5], [0.0, 0.0, 1.0]])
-
-
-def test_backproject_reprojects_to_the_pixel():
-    rng = np.random.default_rng(0)
-    depth = rng.uniform(0.3, 2.0, size=(48, 64)).astype(np.float32)
-    depth[3, 5] = np.nan
-    depth[7, 9] = 0.0
-    p = backproject(depth, K)
-    assert p.shape == (48, 64, 3) and p.dtype == np.float32
-    assert np.all(np.isnan(p[3, 5])) and np.all(np.isnan(p[7, 9]))
-    ok = np.isfinite(p[..., 2])
-    u = K[0, 0] * p[..., 0] / p[..., 2] + K[0, 2]
-    v = K[1, 1] * p[..., 1] / p[..., 2] + K[1, 2]
-    vv, uu = np.mgrid[0:48, 0:64]
-    np.testing.assert_allclose(u[ok], uu[ok], atol=1e-3)
-    np.testing.assert_allclose(v[ok], vv[ok], atol=1e-3)
-    np.testing.assert_allclose(p[..., 2][ok], depth[ok])
 
 
 def _plane_points(rng, n, normal, offset, noise=0.001):
@@ -75,26 +52,16 @@ def test_plane_fit_needs_points():
 def test_normals_of_rendered_table_match_the_known_plane():
     scene = SyntheticScene(shapes=())
     fr = render_scene(scene)
-    n = surface_normals(backproject(fr.depth, fr.K))
+    n = surface_normals(backproject_image(fr.depth, fr.K))
     expected = fr.T_world_cam[:3, :3].T @ np.array([0.0, 0.0, 1.0])  # table normal in the camera frame
     inner = n[2:-2, 2:-2].reshape(-1, 3)
     np.testing.assert_allclose(inner, np.broadcast_to(expected, inner.shape), atol=1e-3)
 
 
 def test_input_checks_name_the_argument():
-    with pytest.raises(InputError, match="depth: expected shape"):
-        check_depth(np.zeros((4, 5, 1), np.float32))
-    with pytest.raises(InputError, match="floating dtype"):
-        check_depth(np.zeros((40, 50), np.uint16))
-    with pytest.raises(InputError, match="depth"):
-        check_depth([[1.0]])
     with pytest.raises(InputError, match="rgb: expected shape"):
         check_rgb(np.zeros((40, 49, 3), np.uint8), (40, 50))
     with pytest.raises(InputError, match="uint8"):
         check_rgb(np.zeros((40, 50, 3), np.int32), (40, 50))
     assert check_rgb(np.ones((40, 50, 3), np.float32), (40, 50)).max() == 255
     assert check_rgb(np.zeros((40, 50, 4), np.uint8), (40, 50)).shape == (40, 50, 3)
-    with pytest.raises(InputError, match="K: expected shape"):
-        check_intrinsics(np.eye(4))
-    with pytest.raises(InputError, match="fx, fy > 0"):
-        check_intrinsics(np.diag([0.0, 1.0, 1.0]))

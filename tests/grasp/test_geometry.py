@@ -8,8 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from rtg.camera import backproject_pixels
 from rtg.errors import GraspError, InputError
-from rtg.grasp.geometry import backproject, image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
+from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
 from rtg.grasp.types import GripperPose, wrap_angle
 
 K = np.array([[525.0, 0.0, 319.5], [0.0, 525.0, 239.5], [0.0, 0.0, 1.0]])
@@ -95,9 +96,9 @@ def test_project_backproject_inverse() -> None:
     for Kmat in (K, K_ANISO):
         uv = project(pts, Kmat)
         np.testing.assert_allclose(uv[:, 0], Kmat[0, 0] * pts[:, 0] / pts[:, 2] + Kmat[0, 2])
-        np.testing.assert_allclose(backproject(uv, pts[:, 2], Kmat), pts, atol=1e-12)
+        np.testing.assert_allclose(backproject_pixels(uv, pts[:, 2], Kmat), pts, atol=1e-12)
     assert project(pts[0], K).shape == (2,)
-    assert backproject(np.array([1.0, 2.0]), 0.5, K).shape == (3,)
+    assert backproject_pixels(np.array([1.0, 2.0]), 0.5, K).shape == (3,)
     with pytest.raises(GraspError):
         project(np.array([0.0, 0.0, -1.0]), K)
 

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
+from rtg.camera import backproject_pixels
 from rtg.grasp import (
-    backproject,
     evaluate_grasp,
     extract_crops,
     find_contacts,
@@ -43,7 +43,7 @@ def test_backprojected_depth_matches_ray_casts(world_obs: tuple) -> None:
     H, W = obs.depth.shape
     uv = np.column_stack([rng.integers(40, W - 40, 40), rng.integers(40, H - 40, 40)]).astype(np.float64)
     z = obs.depth[uv[:, 1].astype(int), uv[:, 0].astype(int)].astype(np.float64)
-    pts = _cam_to_world(obs.T_world_cam, backproject(uv, z, obs.K))
+    pts = _cam_to_world(obs.T_world_cam, backproject_pixels(uv, z, obs.K))
     origin = obs.T_world_cam[:3, 3]
     ends = origin + (pts - origin) * 1.2
     hits = world.client.rayTestBatch([origin.tolist()] * len(pts), ends.tolist())

@@ -10,10 +10,11 @@ import cv2
 import numpy as np
 import pytest
 
+from rtg.camera import backproject_pixels
 from rtg.detect.query import Query
 from rtg.errors import AssetError, ConfigError, InputError
 from rtg.grasp.crop import extract_crops
-from rtg.grasp.geometry import backproject, pose_to_image_grasp
+from rtg.grasp.geometry import pose_to_image_grasp
 from rtg.planning import PlanConfig, crop_size_for, make_quality_fn, plan, plan_files
 from tests.planning.test_io import _write_all_formats
 
@@ -68,7 +69,7 @@ def test_pose_is_the_back_projected_grasp(scene, model) -> None:
     # the TCP is within 5 cm of the target's visible surface points (it sits 0.5–5 cm below the surface)
     tid = _target_id(res, scene.seg)
     rows, cols = np.nonzero(scene.seg == tid)
-    pts = backproject(np.column_stack([cols, rows]).astype(float), scene.depth[rows, cols], scene.K)
+    pts = backproject_pixels(np.column_stack([cols, rows]).astype(float), scene.depth[rows, cols], scene.K)
     assert np.min(np.linalg.norm(pts - pose.position, axis=1)) < 0.05
 
 
