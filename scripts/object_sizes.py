@@ -7,9 +7,9 @@ Thin wrapper around :func:`rtg.sim.objects.size_report`. JSON keys: ``{split: si
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from rtg.jsonio import write_json
 from rtg.sim.objects import SPLITS, size_report
 
 
@@ -27,8 +27,7 @@ def main(argv: list[str] | None = None) -> int:
             for key in ("smallest", "median", "largest", "graspable_width"):
                 print(f"    {key:>15}: " + " ".join(f"{100 * v:6.2f}" for v in r[stage][key]))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        write_json(report, args.json)
     return 0
 
 

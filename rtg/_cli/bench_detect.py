@@ -14,9 +14,9 @@ time of ``discover``, one OpenCV thread), ``wall_ms_per_image``, counts and the 
 from __future__ import annotations
 
 import argparse
-import json
 
 from rtg._cli._common import add_json_argument, write_json
+from rtg.jsonio import dumps
 
 __all__ = ["add_arguments", "run"]
 
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
             "ms_per_object", "n_images", "n_objects")
     summary = {v: {k: r[k] for k in keys} for v, r in report["results"].items()}
     summary["grabcut_gain_mean_iou"] = report["grabcut_gain_mean_iou"]
-    print(json.dumps(summary, indent=2))
+    print(dumps(summary))
     if args.json:
         write_json(report, args.json)
     return 0

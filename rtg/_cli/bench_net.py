@@ -9,9 +9,8 @@ speedup_fwd_bwd, conv5x5_forward_s, fast_over_conv, torch_over_conv).
 from __future__ import annotations
 
 import argparse
-import json
-import os
-from pathlib import Path
+
+from rtg.jsonio import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,11 +28,7 @@ def run(args: argparse.Namespace) -> int:
 
     res = bench_net(archs=tuple(args.arch or ("gqcnn-2.0", "gqcnn-cpu")), threads=args.threads,
                     infer_batch=args.infer_batch, repeats=args.repeats)
-    out = Path(args.json)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(res, indent=2))
-    os.replace(tmp, out)
+    write_json(res, args.json)
     print(f"conv limit {res['conv_limit_gflops']:.1f} GFLOP/s ({res['threads']} threads)")
     for name, m in res["models"].items():
         print(f"  {name:<15} {m['grasps_per_s']:>9.0f} grasps/s ({m['inference_ratio']:.2f} of limit)  "

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
+
+from rtg.jsonio import dumps
 
 JSON_KEYS = """JSON keys:
   config, reach_config                 the settings used (reach duration, dt, horizon)
@@ -63,5 +64,5 @@ def run(args: argparse.Namespace) -> int:
         "ms_per_iteration_constrained": report["generators"]["obstacle"]["dmp_ilqr"]["ms_per_iteration_median"],
         "sim_success_rate": report.get("sim_reaches", {}).get("success_rate"),
     }
-    print(json.dumps(summary, indent=2))
+    print(dumps(summary))
     return 0

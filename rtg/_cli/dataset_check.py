@@ -9,9 +9,8 @@ holds NaN/Inf.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-from pathlib import Path
+
+from rtg.jsonio import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,11 +25,7 @@ def run(args: argparse.Namespace) -> int:
 
     rep = dataset_report(args.h5)
     if args.json:
-        out = Path(args.json)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(out.suffix + ".tmp")
-        tmp.write_text(json.dumps(rep, indent=2))
-        os.replace(tmp, out)
+        write_json(rep, args.json)
     print(f"{rep['path']}: {rep['num_rows']} datapoints, {rep['num_objects']} objects, "
           f"{rep['num_poses']} poses, {rep['num_images']} images")
     bad = 0

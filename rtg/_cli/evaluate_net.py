@@ -7,9 +7,9 @@ JSON keys: accuracy, precision, recall, auc, baseline_accuracy (all-negative), l
 from __future__ import annotations
 
 import argparse
-import json
-import os
 from pathlib import Path
+
+from rtg.jsonio import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,9 +34,7 @@ def run(args: argparse.Namespace) -> int:
                               label_field=args.label_field, roc_png=roc)
     d = res.to_dict()
     d["roc_png"] = str(roc)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(d, indent=2))
-    os.replace(tmp, out)
+    write_json(d, out)
     print(f"accuracy {res.accuracy:.4f} (all-negative {res.baseline_accuracy:.4f}) precision {res.precision:.4f} "
           f"recall {res.recall:.4f} AUC {res.auc:.4f} on {res.n} ({res.split}/{res.subset})")
     return 0

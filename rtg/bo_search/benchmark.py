@@ -70,6 +70,7 @@ from rtg.bo_search.search import (
     _single_thread_blas,
 )
 from rtg.errors import ConfigError, SearchError
+from rtg.jsonio import dumps, write_json
 
 __all__ = [
     "PRIMITIVES",
@@ -428,7 +429,7 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                                                                         pad_rays=cfg.pad_rays,
                                                                         crease_angle=cfg.crease_angle))
     cfg_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}
-    cfg_dict = json.loads(json.dumps(cfg_dict))  # as it reads back from the file
+    cfg_dict = json.loads(dumps(cfg_dict, indent=None))  # as it reads back from the file
     done = _load_checkpoint(checkpoint, cfg_dict)
 
     def save() -> None:
@@ -453,7 +454,8 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                     part["grid"] = {"x": xg.tolist(), "y": yg, "n": ng, "seconds": time.perf_counter() - t0,
                                     "top": top.tolist()}
                     save()
-                x_star, y_grid = np.asarray(part["grid"]["x"]), float(part["grid"]["y"])
+                y_grid = -np.inf if part["grid"]["y"] is None else float(part["grid"]["y"])  # null: no finite grid value
+                x_star = np.asarray(part["grid"]["x"])
                 n_grid, grid_s = int(part["grid"]["n"]), float(part["grid"]["seconds"])
                 runs: dict[str, list] = {}
                 secs: dict[str, float] = {}
@@ -639,9 +641,5 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
 
 
 def save_json(obj: dict, path: Path) -> None:
-    """Write JSON atomically (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1))
-    tmp.replace(path)
+    """Write strict JSON atomically (:func:`rtg.jsonio.write_json`, one-space indent)."""
+    write_json(obj, path, indent=1)

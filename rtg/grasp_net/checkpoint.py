@@ -11,6 +11,7 @@ from typing import Any
 import torch
 
 from rtg.errors import CheckpointError
+from rtg.jsonio import atomic_path
 
 __all__ = ["CHECKPOINT_FORMAT", "save_atomic", "load_checkpoint", "FINAL_NAME", "LAST_NAME"]
 
@@ -25,14 +26,8 @@ _REQUIRED = ("format", "arch", "arch_config", "state_dict", "norm", "metric_thre
 
 def save_atomic(obj: dict[str, Any], path: str | os.PathLike[str]) -> None:
     """``torch.save`` to a temporary file in the same folder, then ``os.replace`` (never a half-written file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         torch.save(obj, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def load_checkpoint(path: str | os.PathLike[str], *, map_location: str | torch.device = "cpu") -> dict[str, Any]:

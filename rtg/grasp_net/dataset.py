@@ -29,6 +29,7 @@ from rtg.grasp_net.format import (
     field_spec,
 )
 from rtg.grasp_net.splits import compute_splits
+from rtg.jsonio import dumps
 
 __all__ = ["GraspDatasetWriter", "GraspDatasetReader", "labels_from_values"]
 
@@ -104,7 +105,7 @@ class GraspDatasetWriter:
         if chunk_rows < 1:
             raise ConfigError(f"chunk_rows: expected >= 1, found {chunk_rows}")
         try:
-            config_json = json.dumps(dict(generator_config), sort_keys=True)
+            config_json = dumps(dict(generator_config), indent=None, sort_keys=True)
         except TypeError as exc:
             raise ConfigError(f"generator_config: expected JSON-serialisable values ({exc})") from exc
         self._fields = list(REQUIRED_FIELDS) + (["grasp_success"] if include_grasp_success else [])

@@ -19,6 +19,7 @@ from tqdm.auto import tqdm
 from rtg.errors import ConfigError, DatasetFormatError
 from rtg.grasp_net.dataset import GraspDatasetReader, GraspDatasetWriter
 from rtg.grasp_net.format import DEFAULT_METRIC_THRESH, FORMAT_VERSION, OPTIONAL_FIELDS, REQUIRED_FIELDS, field_spec
+from rtg.jsonio import write_json
 
 __all__ = ["import_dexnet", "export_dexnet", "DATAPOINTS_PER_FILE"]
 
@@ -230,7 +231,5 @@ def export_dexnet(
                 "seed": r.seed,
             },
         }
-    tmp = out_dir / "config.json.tmp"
-    tmp.write_text(json.dumps(config, indent=2))
-    os.replace(tmp, out_dir / "config.json")
+    write_json(config, out_dir / "config.json")
     return n

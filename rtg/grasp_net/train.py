@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import math
 import os
 import time
@@ -36,6 +35,7 @@ from rtg.grasp_net.format import LABEL_FIELDS
 from rtg.grasp_net.metrics import binary_metrics
 from rtg.grasp_net.models import ARCHITECTURES, GQCNN, build_model, config_to_dict
 from rtg.grasp_net.torch_dataset import ChunkShuffleSampler, GraspDataset, collate_batch
+from rtg.jsonio import atomic_path, write_json
 
 __all__ = ["TrainConfig", "TrainResult", "train_model", "resolve_device", "predict_dataset", "Normalization"]
 
@@ -206,12 +206,10 @@ def predict_dataset(
 def _write_csv(path: Path, history: list[dict[str, float]]) -> None:
     if not history:
         return
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(history[0]))
         w.writeheader()
         w.writerows(history)
-    os.replace(tmp, path)
 
 
 def plot_history(history: list[dict[str, float]], path: Path) -> None:
@@ -422,7 +420,7 @@ def train_model(
         "final": history[-1] if history else {},
         "history": history,
     }
-    (run_dir / "report.json").write_text(json.dumps(report, indent=2))
+    write_json(report, run_dir / "report.json")
     return TrainResult(run_dir, final_path, history, history[-1] if history else {})
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from rtg.errors import ConfigError
 from rtg.eval import summarize_rate
+from rtg.jsonio import dumps, write_json
 from rtg.pipeline.config import SEARCHES, STAGES, EpisodeConfig
 
 __all__ = ["EpisodesConfig", "episode_configs", "run_episodes", "summarize", "markdown_report"]
@@ -183,7 +184,7 @@ def run_episodes(
         for _, rec in ex.imap_unordered(_run_one, todo):
             done[(rec["seed"], rec["search"])] = rec
             if log is not None:
-                log.write(json.dumps(rec) + "\n")
+                log.write(dumps(rec, indent=None) + "\n")
                 log.flush()
             bar.update(1)
         bar.close()
@@ -197,8 +198,6 @@ def run_episodes(
     report = {**first, "by_search": by_search, "episodes": records,
               "config": {**asdict(cfg), "workers": workers, "backend": backend}}
     if out is not None:
-        from rtg.jsonio import write_json
-
         write_json(report, out / "report.json")
         (out / "report.md").write_text(markdown_report(report))
     return report

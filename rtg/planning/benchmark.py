@@ -7,13 +7,14 @@ long-running process; the cost of a fresh process — torch import and checkpoin
 
 from __future__ import annotations
 
-import json
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from rtg.jsonio import write_json
 
 __all__ = ["run_plan_benchmark"]
 
@@ -30,7 +31,7 @@ def _write_scene(seed: int, folder: Path) -> tuple[Path, Path, Path]:
     K = folder / f"K_{seed}.json"
     cv2.imwrite(str(depth), np.round(obs.depth * 1000.0).astype(np.uint16))
     cv2.imwrite(str(color), obs.rgb[..., ::-1])
-    K.write_text(json.dumps(obs.K.tolist()))
+    write_json(obs.K, K, indent=None)
     return depth, color, K
 
 

@@ -28,8 +28,6 @@ files.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +35,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from rtg.errors import ConfigError
+from rtg.jsonio import atomic_path
 from rtg.paths import data_path
 
 __all__ = [
@@ -465,16 +464,8 @@ def _hull_mesh(points: np.ndarray) -> Mesh:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "w", newline="\n") as fh:
+        fh.write(text)
 
 
 def _geometry_xml(piece: CollisionPiece, filename: str | None) -> str:

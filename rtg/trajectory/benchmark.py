@@ -15,9 +15,6 @@ and shooting.
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from rtg.errors import ConfigError
+from rtg.jsonio import write_json as _write_json
 from rtg.trajectory.demos import minimum_jerk
 from rtg.trajectory.ilqr import ILQR, ILQRConfig
 from rtg.trajectory.metrics import trajectory_metrics
@@ -363,14 +361,5 @@ def run_benchmark(config: TrajectoryBenchConfig | None = None) -> dict:
 
 
 def write_json(report: dict, path: str | Path) -> None:
-    """Write the report atomically (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(report, fh, indent=2, sort_keys=True, default=float)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    """Write the report as strict JSON atomically, keys sorted (:func:`rtg.jsonio.write_json`)."""
+    _write_json(report, path, sort_keys=True)

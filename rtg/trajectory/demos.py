@@ -18,13 +18,12 @@ Files: CSV with a header ``t,x,y,z`` (seconds, metres, world frame) or NPZ with 
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from rtg.errors import AssetError, TrajectoryError
+from rtg.jsonio import atomic_path
 from rtg.trajectory.dmp import validate_demo
 
 __all__ = ["synthesize_demos", "write_demo_csv", "load_demos", "load_demo", "shipped_demos", "minimum_jerk"]
@@ -93,17 +92,9 @@ def synthesize_demos(
 
 def write_demo_csv(path: str | Path, t: np.ndarray, x: np.ndarray) -> None:
     """Write one demonstration as CSV ``t,x,y,z`` atomically (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     data = np.column_stack([t, x])
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            np.savetxt(fh, data, delimiter=",", header="t,x,y,z", comments="", fmt="%.6f")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path) as tmp, open(tmp, "w") as fh:
+        np.savetxt(fh, data, delimiter=",", header="t,x,y,z", comments="", fmt="%.6f")
 
 
 def load_demo(path: str | Path) -> Demo:
