@@ -454,7 +454,7 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
                     part["grid"] = {"x": xg.tolist(), "y": yg, "n": ng, "seconds": time.perf_counter() - t0,
                                     "top": top.tolist()}
                     save()
-                y_grid = -np.inf if part["grid"]["y"] is None else float(part["grid"]["y"])  # null: no finite grid value
+                y_grid = -np.inf if part["grid"]["y"] is None else float(part["grid"]["y"])  # null: none finite
                 x_star = np.asarray(part["grid"]["x"])
                 n_grid, grid_s = int(part["grid"]["n"]), float(part["grid"]["seconds"])
                 runs: dict[str, list] = {}
