@@ -54,7 +54,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -71,6 +71,9 @@ from rtg.bo_search.search import (
 )
 from rtg.errors import ConfigError, SearchError
 from rtg.jsonio import dumps, write_json
+
+if TYPE_CHECKING:
+    from rtg.grasp.wrench import WrenchModel
 
 __all__ = [
     "PRIMITIVES",
@@ -121,20 +124,17 @@ class PrimitiveGraspProblem:
     Args:
         name: primitive name (:data:`PRIMITIVES`).
         dims: 2 or 4.
-        mu: friction coefficient.
         metric: ``"signed"`` — :func:`rtg.grasp.quality.signed_ferrari_canny` (ε in force closure, minus the
             wrench-space distance to force closure otherwise); ``"eps"`` — :func:`rtg.grasp.quality.ferrari_canny`
             (0 without force closure). Misses and colliding grasps score :attr:`floor`.
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
-        normal_model: contact-normal model, ``"crease"`` (default), ``"patch"`` or ``"pad"``
-            (:data:`rtg.grasp.contacts.NORMAL_MODELS`).
-        pad_rays: rays per pad side of the contacts (default 3).
-        crease_angle: the ``"crease"`` model's threshold, degrees (default
-            :data:`rtg.grasp.contacts.CREASE_ANGLE`).
+        wrench: the contacts and friction cones (:class:`rtg.grasp.WrenchModel`: friction ``mu_mean``,
+            ``normal_model``, ``pad_rays``, ``crease_angle``, cone edges; its perturbation fields are unused);
+            None: ``WrenchModel.preset("benchmark")`` (crease normals, 3 × 3 rays, μ = 0.5).
     """
 
-    def __init__(self, name: str, dims: int, *, mu: float = 0.5, metric: str = "signed", client: Any = None,
-                 normal_model: str = "crease", pad_rays: int = 3, crease_angle: float | None = None) -> None:
+    def __init__(self, name: str, dims: int, *, metric: str = "signed", client: Any = None,
+                 wrench: WrenchModel | None = None) -> None:
         if metric not in METRICS:
             raise ConfigError(f"metric: expected one of {METRICS}, found {metric!r}")
         if name not in PRIMITIVES:
@@ -144,20 +144,15 @@ class PrimitiveGraspProblem:
         import pybullet
         from pybullet_utils import bullet_client
 
-        from rtg.grasp.contacts import CREASE_ANGLE, NORMAL_MODELS, find_contacts_batch, gripper_collides
-        from rtg.grasp.quality import DEFAULT_TORSION_RADIUS, characteristic_length, ferrari_canny, signed_ferrari_canny
+        from rtg.grasp.contacts import find_contacts_batch, gripper_collides
+        from rtg.grasp.quality import characteristic_length, ferrari_canny, signed_ferrari_canny
         from rtg.grasp.types import GripperPose
+        from rtg.grasp.wrench import WrenchModel
         from rtg.sim.primitives import primitive_urdf
 
-        if normal_model not in NORMAL_MODELS:
-            raise ConfigError(f"normal_model: expected one of {NORMAL_MODELS}, found {normal_model!r}")
-        self.normal_model = normal_model
-        if not isinstance(pad_rays, int) or pad_rays < 1:
-            raise ConfigError(f"pad_rays: expected an integer >= 1, found {pad_rays!r}")
-        self.pad_rays = pad_rays
-        self.crease_angle = CREASE_ANGLE if crease_angle is None else float(crease_angle)
-        if not 0.0 < self.crease_angle < 90.0:
-            raise ConfigError(f"crease_angle: expected degrees in (0, 90), found {crease_angle!r}")
+        if wrench is not None and not isinstance(wrench, WrenchModel):
+            raise ConfigError(f"wrench: expected a WrenchModel or None, found {type(wrench).__name__}")
+        self.wrench = WrenchModel.preset("benchmark") if wrench is None else wrench
         self._find, self._collides, self._Pose = find_contacts_batch, gripper_collides, GripperPose
         self.metric = metric
         self._fc = ferrari_canny if metric == "eps" else signed_ferrari_canny
@@ -165,14 +160,16 @@ class PrimitiveGraspProblem:
         self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT) if client is None else client
         self.body = self.client.loadURDF(str(primitive_urdf(name)), basePosition=[0, 0, 0], useFixedBase=True)
         lo, hi = (np.asarray(a, dtype=np.float64) for a in self.client.getAABB(self.body))
-        self.name, self.dims, self.mu = name, dims, float(mu)
-        self.torque_scale = 1.0 / characteristic_length(self.client, self.body)
+        self.name, self.dims, self.mu = name, dims, float(self.wrench.mu_mean)
+        ts = self.wrench.torque_scale
+        self.torque_scale = 1.0 / characteristic_length(self.client, self.body) if ts is None else float(ts)
         if metric == "eps":
             self.floor = 0.0
         else:
             # −min_i ‖w_i‖ ≥ −‖(n, λ((p − c) × n + μ r n))‖ ≥ −√(1 + λ²(D + μ r)²) with D the AABB diagonal
             diag = float(np.linalg.norm(hi - lo))
-            self.floor = -1.05 * float(np.sqrt(1.0 + (self.torque_scale * (diag + mu * DEFAULT_TORSION_RADIUS)) ** 2))
+            r = self.wrench.torsion_radius
+            self.floor = -1.05 * float(np.sqrt(1.0 + (self.torque_scale * (diag + self.mu * r)) ** 2))
         self.top = float(hi[2])
         self.height = float(hi[2] - lo[2])
         xy = np.column_stack([lo[:2] - 0.01, hi[:2] + 0.01])
@@ -214,15 +211,14 @@ class PrimitiveGraspProblem:
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         R, P = self.poses(X)
-        contacts = self._find(self.client, self.body, R, P, normal_model=self.normal_model, pad_rays=self.pad_rays,
-                              crease_angle=self.crease_angle)
+        contacts = self._find(self.client, self.body, R, P, **self.wrench.contact_kwargs())
         out = np.full(X.shape[0], self.floor)
         from scipy.spatial.transform import Rotation
 
         for i, con in enumerate(contacts):
             if con is None:
                 continue
-            q = self._fc(con, self.mu, torque_scale=self.torque_scale)
+            q = self._fc(con, self.mu, torque_scale=self.torque_scale, **self.wrench.cone_kwargs())
             # ε: only a positive value can be spoilt by a collision (the rest already scores the floor 0);
             # signed: every grasp with contacts has a value above the floor, so every one is checked
             if q > self.floor:
@@ -336,6 +332,14 @@ class BenchConfig:
     pad_rays: int = 3
     crease_angle: float = 30.0
 
+    def wrench_model(self) -> WrenchModel:
+        """The problems' :class:`rtg.grasp.WrenchModel`: the ``"benchmark"`` preset with ``mu``,
+        ``normal_model``, ``pad_rays`` and ``crease_angle`` from this config."""
+        from rtg.grasp.wrench import WrenchModel
+
+        return WrenchModel.preset("benchmark", mu_mean=self.mu, normal_model=self.normal_model,
+                                  pad_rays=self.pad_rays, crease_angle=self.crease_angle)
+
     def __post_init__(self) -> None:
         for o in self.objects:
             if o not in PRIMITIVES:
@@ -349,14 +353,10 @@ class BenchConfig:
             raise ConfigError(f"BenchConfig.uninformed: expected one of {UNINFORMED}, found {self.uninformed!r}")
         if self.metric not in METRICS:
             raise ConfigError(f"BenchConfig.metric: expected one of {METRICS}, found {self.metric!r}")
-        from rtg.grasp.types import NORMAL_MODELS
-
-        if self.normal_model not in NORMAL_MODELS:
-            raise ConfigError(f"BenchConfig.normal_model: expected one of {NORMAL_MODELS}, found {self.normal_model!r}")
-        if not isinstance(self.pad_rays, int) or self.pad_rays < 1:
-            raise ConfigError(f"BenchConfig.pad_rays: expected an integer >= 1, found {self.pad_rays!r}")
-        if not 0.0 < self.crease_angle < 90.0:
-            raise ConfigError(f"BenchConfig.crease_angle: expected degrees in (0, 90), found {self.crease_angle!r}")
+        try:
+            self.wrench_model()
+        except ConfigError as exc:
+            raise ConfigError(f"BenchConfig: {exc}") from exc
         for d in self.dims:
             if d not in ("2", "4"):
                 raise ConfigError(f"BenchConfig.dims: expected '2' and/or '4', found {d!r}")
@@ -424,10 +424,8 @@ def run_benchmark(cfg: BenchConfig, *, progress: bool = True, plot_dir: Path | N
     """
     from tqdm import tqdm
 
-    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, mu=cfg.mu, metric=cfg.metric,
-                                                                        normal_model=cfg.normal_model,
-                                                                        pad_rays=cfg.pad_rays,
-                                                                        crease_angle=cfg.crease_angle))
+    wrench = cfg.wrench_model()
+    factory = problem_factory or (lambda name, d: PrimitiveGraspProblem(name, d, metric=cfg.metric, wrench=wrench))
     cfg_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}
     cfg_dict = json.loads(dumps(cfg_dict, indent=None))  # as it reads back from the file
     done = _load_checkpoint(checkpoint, cfg_dict)

@@ -106,6 +106,7 @@ def physics_check(objects: Sequence[str], *, grid: int = 41, normal_models: Sequ
     """
     from rtg.bo_search.benchmark import PRIMITIVES, PrimitiveGraspProblem
     from rtg.grasp.types import NORMAL_MODELS
+    from rtg.grasp.wrench import WrenchModel
 
     models = tuple(NORMAL_MODELS if normal_models is None else normal_models)
     for m in models:
@@ -120,7 +121,8 @@ def physics_check(objects: Sequence[str], *, grid: int = 41, normal_models: Sequ
                                          "mu": mu}, "objects": {}}
     for name in objects:
         t0 = time.perf_counter()
-        problems = {m: PrimitiveGraspProblem(name, 2, mu=mu, normal_model=m) for m in models}
+        wrenches = {m: WrenchModel.preset("benchmark", mu_mean=mu, normal_model=m) for m in models}
+        problems = {m: PrimitiveGraspProblem(name, 2, wrench=w) for m, w in wrenches.items()}
         try:
             first = problems[models[0]]
             b = np.asarray(first.bounds)

@@ -34,6 +34,7 @@ from rtg.grasp.types import (
     ImageGrasp,
     wrap_angle,
 )
+from rtg.grasp.wrench import WrenchModel
 
 __all__ = [
     "AntipodalConfig",
@@ -46,6 +47,7 @@ __all__ = [
     "GraspQuality",
     "GripperPose",
     "ImageGrasp",
+    "WrenchModel",
     "PALM_SIZE",
     "PANDA_MAX_WIDTH",
     "backproject",

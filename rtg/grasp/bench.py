@@ -19,6 +19,7 @@ from rtg.grasp.contacts import find_contacts, gripper_collides
 from rtg.grasp.crop import extract_crops
 from rtg.grasp.geometry import image_grasp_to_pose
 from rtg.grasp.quality import characteristic_length, evaluate_grasp, ferrari_canny
+from rtg.grasp.wrench import WrenchModel
 
 __all__ = ["bench_grasp"]
 
@@ -58,6 +59,8 @@ def bench_grasp(
     from rtg.sim import SimConfig, World  # local: rtg.grasp itself does not depend on the simulator
 
     rng = np.random.default_rng(seed)
+    default = WrenchModel.preset("default", n_samples=n_samples)
+    fast = WrenchModel.preset("fast", n_samples=n_samples)
     sample_time, sampled = 0.0, 0
     crop_time, cropped = 0.0, 0
     world = World(SimConfig(num_objects=num_objects, object_split=object_split))
@@ -90,11 +93,9 @@ def bench_grasp(
                 ct = find_contacts(world.client, body, pose)
                 ferrari_canny(ct, 0.5, torque_scale=scale)
                 t1 = time.perf_counter()
-                q = evaluate_grasp(world.client, body, pose, np.random.default_rng(n), n_samples=n_samples)
+                q = evaluate_grasp(world.client, body, pose, np.random.default_rng(n), model=default)
                 t2 = time.perf_counter()
-                evaluate_grasp(
-                    world.client, body, pose, np.random.default_rng(n), n_samples=n_samples, n_edges=4, pad_rays=2
-                )
+                evaluate_grasp(world.client, body, pose, np.random.default_rng(n), model=fast)
                 t3 = time.perf_counter()
                 collides = gripper_collides(world.client, pose, bodies)
                 t4 = time.perf_counter()
@@ -127,8 +128,8 @@ def bench_grasp(
                 "n_samples": n_samples,
                 "seed": seed,
                 "metric_thresh": metric_thresh,
-                "robust_default": {"n_edges": 8, "pad_rays": 3},
-                "robust_fast": {"n_edges": 4, "pad_rays": 2},
+                "robust_default": {"n_edges": default.n_edges, "pad_rays": default.pad_rays},
+                "robust_fast": {"n_edges": fast.n_edges, "pad_rays": fast.pad_rays},
             },
         }
     finally:

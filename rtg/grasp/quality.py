@@ -19,8 +19,9 @@ of all primitive wrenches (the L1 / "sum of normal forces ≤ 1" Ferrari–Canny
 origin is not strictly inside the hull (no force closure) or when the hull is degenerate (Qhull error).
 ε is invariant under rigid motions of the whole problem (contacts and centre moved together).
 
-Robust ε (Dex-Net 2.0): the mean of ε over ``n_samples`` perturbations. Perturbing the object pose is
-equivalent to perturbing the gripper pose relative to the object, so each sample moves the gripper:
+Robust ε (Dex-Net 2.0), with the fields of a :class:`~rtg.grasp.wrench.WrenchModel`: the mean of ε over
+``n_samples`` perturbations. Perturbing the object pose is equivalent to perturbing the gripper pose
+relative to the object, so each sample moves the gripper:
 rotation about the object's centre of mass with rotation vector ~ N(0, ``rot_std``² I) (default 3°) and
 translation ~ N(0, ``trans_std``² I) (default 2.5 mm); the friction coefficient is drawn per sample from
 N(``mu_mean``, ``mu_std``²) truncated to [0, 1] (defaults 0.5, 0.1). Contacts are re-found by ray casts for
@@ -40,7 +41,8 @@ from scipy.spatial.transform import Rotation
 
 from rtg.errors import GraspError, InputError
 from rtg.grasp.contacts import Contacts, _body_com, find_contacts_batch
-from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose
+from rtg.grasp.types import GripperPose
+from rtg.grasp.wrench import DEFAULT_TORSION_RADIUS, WrenchModel
 
 __all__ = [
     "DEFAULT_TORSION_RADIUS",
@@ -56,8 +58,6 @@ __all__ = [
     "robust_ferrari_canny",
 ]
 
-DEFAULT_TORSION_RADIUS: float = 0.005
-"""Effective contact-patch radius for soft-finger torsional friction, metres (Panda pad ≈ 2 × 1.8 cm)."""
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -354,6 +354,14 @@ def _truncated_normal(rng: np.random.Generator, mean: float, std: float, size: i
     return np.clip(out, 0.0, 1.0)
 
 
+def _check_model(model: WrenchModel | None) -> WrenchModel:
+    if model is None:
+        return WrenchModel()
+    if not isinstance(model, WrenchModel):
+        raise InputError(f"model: expected a WrenchModel or None, found {type(model).__name__}")
+    return model
+
+
 def evaluate_grasps(
     client: Any,
     body_id: int,
@@ -361,18 +369,7 @@ def evaluate_grasps(
     positions: np.ndarray,
     rng: np.random.Generator,
     *,
-    n_samples: int = 10,
-    mu_mean: float = 0.5,
-    mu_std: float = 0.1,
-    trans_std: float = 0.0025,
-    rot_std: float = math.radians(3.0),
-    torque_scale: float | None = None,
-    open_width: float = PANDA_MAX_WIDTH,
-    n_edges: int = 8,
-    soft_fingers: bool = True,
-    torsion_radius: float = DEFAULT_TORSION_RADIUS,
-    pad_rays: int = 3,
-    normal_model: str = "patch",
+    model: WrenchModel | None = None,
 ) -> list[GraspQuality]:
     """Labels of many grasps on one body, all ray casts (nominal + perturbed, every grasp) in one batch.
 
@@ -386,8 +383,7 @@ def evaluate_grasps(
         rotations: (N, 3, 3) TCP-to-world rotations (columns: x, y jaw, z approach).
         positions: (N, 3) TCP positions, metres, world frame.
         rng: source of the perturbations.
-        n_samples, mu_mean, mu_std, trans_std, rot_std, torque_scale, open_width, n_edges, soft_fingers,
-            torsion_radius, pad_rays, normal_model: as :func:`evaluate_grasp`.
+        model: the wrench model (None: ``WrenchModel()``).
 
     Returns:
         N :class:`GraspQuality`, in input order.
@@ -396,33 +392,27 @@ def evaluate_grasps(
     P0 = np.asarray(positions, dtype=np.float64)
     if R0.ndim != 3 or R0.shape[1:] != (3, 3) or P0.shape != (R0.shape[0], 3):
         raise InputError(f"rotations/positions: expected (N, 3, 3) and (N, 3), found {R0.shape} and {P0.shape}")
-    if not isinstance(n_samples, int | np.integer) or n_samples < 1:
-        raise InputError(f"n_samples: expected an integer >= 1, found {n_samples!r}")
-    for name, val in (("mu_mean", mu_mean), ("mu_std", mu_std), ("trans_std", trans_std), ("rot_std", rot_std)):
-        if not (math.isfinite(val) and val >= 0):
-            raise InputError(f"{name}: expected a finite value >= 0, found {val}")
+    wm = _check_model(model)
     if not isinstance(rng, np.random.Generator):
         raise InputError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
-    n, S = R0.shape[0], int(n_samples)
+    n, S = R0.shape[0], int(wm.n_samples)
     if n == 0:
         return []
-    scale = torque_scale if torque_scale is not None else 1.0 / characteristic_length(client, body_id)
+    scale = wm.torque_scale if wm.torque_scale is not None else 1.0 / characteristic_length(client, body_id)
+    mu_mean, mu_std = wm.mu_mean, wm.mu_std
     com = _body_com(client, body_id)
     rots = np.empty((n, S + 1, 3, 3))
     pos = np.empty((n, S + 1, 3))
     mus = np.empty((n, S))
     for i in range(n):
-        dR = Rotation.from_rotvec(rng.normal(0.0, rot_std, (S, 3))).as_matrix()  # (S, 3, 3)
-        dt = rng.normal(0.0, trans_std, (S, 3))
+        dR = Rotation.from_rotvec(rng.normal(0.0, wm.rot_std, (S, 3))).as_matrix()  # (S, 3, 3)
+        dt = rng.normal(0.0, wm.trans_std, (S, 3))
         mus[i] = _truncated_normal(rng, mu_mean, mu_std, S) if mu_std > 0 else np.full(S, mu_mean)
         rots[i, 0], pos[i, 0] = R0[i], P0[i]
         rots[i, 1:] = dR @ R0[i][None]
         pos[i, 1:] = com + (P0[i] - com) @ dR.transpose(0, 2, 1) + dt
-    contacts = find_contacts_batch(
-        client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), open_width=open_width, pad_rays=pad_rays,
-        normal_model=normal_model,
-    )
-    kw = {"torque_scale": scale, "n_edges": n_edges, "soft_fingers": soft_fingers, "torsion_radius": torsion_radius}
+    contacts = find_contacts_batch(client, body_id, rots.reshape(-1, 3, 3), pos.reshape(-1, 3), **wm.contact_kwargs())
+    kw = {"torque_scale": scale, **wm.cone_kwargs()}
     out = []
     for i in range(n):
         row = contacts[i * (S + 1) : (i + 1) * (S + 1)]
@@ -440,18 +430,7 @@ def evaluate_grasp(
     pose: GripperPose,
     rng: np.random.Generator,
     *,
-    n_samples: int = 10,
-    mu_mean: float = 0.5,
-    mu_std: float = 0.1,
-    trans_std: float = 0.0025,
-    rot_std: float = math.radians(3.0),
-    torque_scale: float | None = None,
-    open_width: float = PANDA_MAX_WIDTH,
-    n_edges: int = 8,
-    soft_fingers: bool = True,
-    torsion_radius: float = DEFAULT_TORSION_RADIUS,
-    pad_rays: int = 3,
-    normal_model: str = "patch",
+    model: WrenchModel | None = None,
 ) -> GraspQuality:
     """Nominal ε, force closure and robust ε of one grasp, with one batch of ray casts.
 
@@ -460,31 +439,16 @@ def evaluate_grasp(
         body_id: target body unique id.
         pose: TCP pose, world frame.
         rng: source of the perturbations.
-        n_samples: perturbation samples for the robust metric, ≥ 1.
-        mu_mean, mu_std: friction distribution N(mu_mean, mu_std²) truncated to [0, 1]; the nominal
-            metrics use ``mu_mean``.
-        trans_std: std of the gripper translation perturbation per axis, metres.
-        rot_std: std of the rotation-vector perturbation per axis (about the object's COM), radians.
-        torque_scale: 1/metres; default 1 / :func:`characteristic_length` of the body.
-        open_width: jaw opening before closing, metres.
-        n_edges, soft_fingers, torsion_radius: wrench model (:func:`ferrari_canny`). ``n_edges=4`` makes
-            each hull about 5× cheaper, but its inscribed cone (half angle atan(μ cos 45°)) rejects contacts
-            that 8 edges (atan(μ cos 22.5°)) accept.
-        pad_rays: rays per finger-pad side (:func:`rtg.grasp.contacts.find_contacts`); ray casts against
-            convex meshes cost ≈ 20 µs each, so ``pad_rays=2`` halves the ray time.
-        normal_model: contact normals, ``"patch"`` (default), ``"pad"`` or ``"crease"`` (:mod:`rtg.grasp.contacts`).
+        model: the :class:`~rtg.grasp.wrench.WrenchModel` (samples, friction distribution, perturbations,
+            cone edges, pad rays, normal model); None: ``WrenchModel()``. The nominal metrics use its
+            ``mu_mean``.
 
     Returns:
         :class:`GraspQuality`.
     """
     if pose.frame != "world":
         raise GraspError(f"evaluate_grasp: expected a world-frame pose, found frame {pose.frame!r}")
-    return evaluate_grasps(
-        client, body_id, pose.rotation[None], pose.position[None], rng, n_samples=n_samples, mu_mean=mu_mean,
-        mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, torque_scale=torque_scale, open_width=open_width,
-        n_edges=n_edges, soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays,
-        normal_model=normal_model,
-    )[0]
+    return evaluate_grasps(client, body_id, pose.rotation[None], pose.position[None], rng, model=model)[0]
 
 
 def robust_ferrari_canny(
@@ -493,26 +457,11 @@ def robust_ferrari_canny(
     pose: GripperPose,
     rng: np.random.Generator,
     *,
-    n_samples: int = 10,
-    mu_mean: float = 0.5,
-    mu_std: float = 0.1,
-    trans_std: float = 0.0025,
-    rot_std: float = math.radians(3.0),
-    torque_scale: float | None = None,
-    open_width: float = PANDA_MAX_WIDTH,
-    n_edges: int = 8,
-    soft_fingers: bool = True,
-    torsion_radius: float = DEFAULT_TORSION_RADIUS,
-    pad_rays: int = 3,
-    normal_model: str = "patch",
+    model: WrenchModel | None = None,
 ) -> float:
     """Robust Ferrari–Canny ε: mean ε over pose and friction perturbations (see :func:`evaluate_grasp`).
 
     Returns:
-        Mean ε ≥ 0 over ``n_samples`` samples; misses count as 0.
+        Mean ε ≥ 0 over the model's ``n_samples`` samples; misses count as 0.
     """
-    return evaluate_grasp(
-        client, body_id, pose, rng, n_samples=n_samples, mu_mean=mu_mean, mu_std=mu_std, trans_std=trans_std,
-        rot_std=rot_std, torque_scale=torque_scale, open_width=open_width, n_edges=n_edges,
-        soft_fingers=soft_fingers, torsion_radius=torsion_radius, pad_rays=pad_rays, normal_model=normal_model,
-    ).robust_ferrari_canny
+    return evaluate_grasp(client, body_id, pose, rng, model=model).robust_ferrari_canny

@@ -56,6 +56,7 @@ import numpy as np
 
 from rtg.errors import ConfigError, SimulationError
 from rtg.grasp.types import NORMAL_MODELS, PANDA_MAX_WIDTH
+from rtg.grasp.wrench import WrenchModel
 
 __all__ = [
     "GenerateConfig",
@@ -191,6 +192,12 @@ class GenerateConfig:
             )
         if not self.fy > 0:
             raise ConfigError(f"GenerateConfig.fy: expected > 0 px, found {self.fy!r}")
+
+    def wrench_model(self) -> WrenchModel:
+        """The labels' :class:`rtg.grasp.WrenchModel`: the ``"dataset"`` preset with ``robust_samples``,
+        ``mu_mean``, ``mu_std``, ``pad_rays`` and ``normal_model`` from this config."""
+        return WrenchModel.preset("dataset", n_samples=self.robust_samples, mu_mean=self.mu_mean,
+                                  mu_std=self.mu_std, pad_rays=self.pad_rays, normal_model=self.normal_model)
 
     def to_json_dict(self) -> dict[str, Any]:
         """The config as JSON-serialisable values (stored as the file's ``generator_config``)."""
@@ -443,10 +450,8 @@ def grasp_poses(grasps: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray) -> t
 
 
 def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np.ndarray,
-                 rng: np.random.Generator, *, n_samples: int = 8, mu_mean: float = 0.5, mu_std: float = 0.1,
-                 trans_std: float = 0.0025, rot_std: float = math.radians(3.0), pad_rays: int = 2,
-                 n_edges: int = 4, open_width: float = PANDA_MAX_WIDTH,
-                 normal_model: str = "patch") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 rng: np.random.Generator, *, model: WrenchModel | None = None,
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal ε, force closure and robust ε of many grasps with one batch of ray casts.
 
     The dataset's view of :func:`rtg.grasp.quality.evaluate_grasps` (equal, grasp by grasp, to
@@ -458,8 +463,8 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
         rotations: (N, 3, 3) TCP-to-world rotations.
         positions: (N, 3) TCP positions, metres, world frame.
         rng: perturbation source.
-        n_samples, mu_mean, mu_std, trans_std, rot_std, pad_rays, n_edges, open_width, normal_model: as
-            ``evaluate_grasp``.
+        model: the wrench model; None: ``WrenchModel.preset("dataset")`` (:meth:`GenerateConfig.wrench_model`
+            gives the one a config labels with).
 
     Returns:
         ``(ferrari_canny (N,) float64, force_closure (N,) bool, robust_ferrari_canny (N,) float64)``.
@@ -468,9 +473,8 @@ def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np
 
     qs = evaluate_grasps(
         client, body_id, np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3),
-        np.asarray(positions, dtype=np.float64).reshape(-1, 3), rng, n_samples=n_samples, mu_mean=mu_mean,
-        mu_std=mu_std, trans_std=trans_std, rot_std=rot_std, open_width=open_width, n_edges=n_edges,
-        pad_rays=pad_rays, normal_model=normal_model,
+        np.asarray(positions, dtype=np.float64).reshape(-1, 3), rng,
+        model=WrenchModel.preset("dataset") if model is None else model,
     )
     fc0 = np.array([q.ferrari_canny for q in qs], dtype=np.float64)
     closure = np.array([q.force_closure for q in qs], dtype=bool)
@@ -518,6 +522,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     timings = dict.fromkeys(TIMING_KEYS, 0.0)
     counts = dict.fromkeys(("images", "grasps", "antipodal", "random", "collisions", "skipped_images"), 0)
     anti_cfg = AntipodalConfig(depth_offset_min=cfg.depth_offset[0], depth_offset_max=cfg.depth_offset[1])
+    wrench = cfg.wrench_model()
     n_random = int(round(cfg.random_fraction * cfg.grasps_per_image))
     n_anti = cfg.grasps_per_image - n_random
     parts: list[dict[str, np.ndarray]] = []
@@ -589,9 +594,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
                 closure = np.zeros(m, dtype=bool)
                 robust = np.zeros(m)
                 fc[free], closure[free], robust[free] = label_grasps(
-                    world.client, body, R[free], P[free], rng, n_samples=cfg.robust_samples, mu_mean=cfg.mu_mean,
-                    mu_std=cfg.mu_std, pad_rays=cfg.pad_rays, normal_model=cfg.normal_model,
-                )
+                    world.client, body, R[free], P[free], rng, model=wrench)
                 timings["label"] += time.perf_counter() - t0
                 t0 = time.perf_counter()
                 crops = extract_crops(depth, grasps)

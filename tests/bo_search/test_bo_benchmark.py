@@ -11,6 +11,12 @@ from rtg.bo_search.benchmark import BenchConfig, dense_grid_optimum, run_benchma
 from rtg.errors import ConfigError
 
 
+def _wrench(**changes):
+    from rtg.grasp.wrench import WrenchModel
+
+    return WrenchModel.preset("benchmark", **changes)
+
+
 class _Bump:
     """Known problem: one bump of height 2 at (0.3, −0.2) on [−1, 1]², zero plateau elsewhere."""
 
@@ -142,15 +148,17 @@ def test_pad_normals_widen_the_star_tip_optimum() -> None:
     pytest.importorskip("pybullet")
     from rtg.bo_search.benchmark import PrimitiveGraspProblem
 
-    patch, pad, crease = (PrimitiveGraspProblem("star_prism", 2, normal_model=m) for m in ("patch", "pad", "crease"))
+    patch, pad, crease = (PrimitiveGraspProblem("star_prism", 2, wrench=_wrench(normal_model=m))
+                          for m in ("patch", "pad", "crease"))
     try:
-        assert pad.normal_model == "pad" and patch.normal_model == "patch" and crease.normal_model == "crease"
+        assert pad.wrench.normal_model == "pad" and patch.wrench.normal_model == "patch"
+        assert crease.wrench.normal_model == "crease"
         X = np.array([[x, 0.0] for x in (0.0015, 0.003, 0.0045, 0.006)])
         y_patch, y_pad, y_crease = patch(X), pad(X), crease(X)
         assert np.all(y_pad >= y_patch - 1e-12)
         assert np.any(y_pad > y_patch + 0.1 * abs(y_pad).max())
         np.testing.assert_array_equal(y_crease, y_pad)  # tips: the faces lean more than CREASE_ANGLE
-        steep = PrimitiveGraspProblem("star_prism", 2, normal_model="crease", crease_angle=89.0)
+        steep = PrimitiveGraspProblem("star_prism", 2, wrench=_wrench(crease_angle=89.0))
         np.testing.assert_array_equal(steep(X), y_patch)  # no face leans 89°: the patch model everywhere
         steep.close()
     finally:
@@ -158,11 +166,11 @@ def test_pad_normals_widen_the_star_tip_optimum() -> None:
         pad.close()
         crease.close()
     with pytest.raises(ConfigError, match="normal_model"):
-        PrimitiveGraspProblem("star_prism", 2, normal_model="mean")
+        _wrench(normal_model="mean")
     with pytest.raises(ConfigError, match="crease_angle"):
-        PrimitiveGraspProblem("star_prism", 2, crease_angle=95.0)
+        _wrench(crease_angle=95.0)
     with pytest.raises(ConfigError, match="pad_rays"):
-        PrimitiveGraspProblem("star_prism", 2, pad_rays=0)
+        _wrench(pad_rays=0)
 
 
 @pytest.mark.parametrize("name", ["sphere", "cylinder"])
@@ -172,7 +180,7 @@ def test_crease_normals_equal_patch_normals_on_smooth_primitives(name: str) -> N
     pytest.importorskip("pybullet")
     from rtg.bo_search.benchmark import PrimitiveGraspProblem
 
-    probs = [PrimitiveGraspProblem(name, 2, normal_model=m) for m in ("patch", "pad", "crease")]
+    probs = [PrimitiveGraspProblem(name, 2, wrench=_wrench(normal_model=m)) for m in ("patch", "pad", "crease")]
     try:
         b = probs[0].bounds
         g = np.stack(np.meshgrid(np.linspace(*b[0], 15), np.linspace(*b[1], 15), indexing="ij"), -1).reshape(-1, 2)

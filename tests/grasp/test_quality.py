@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from rtg.errors import GraspError, InputError
+from rtg.errors import ConfigError, GraspError, InputError
 from rtg.grasp.contacts import Contacts, find_contacts
 from rtg.grasp.quality import (
     _epsilon,
@@ -23,6 +23,7 @@ from rtg.grasp.quality import (
     signed_ferrari_canny,
 )
 from rtg.grasp.types import GripperPose
+from rtg.grasp.wrench import WrenchModel
 
 from .grasp_scene import BOX_C, BOX_HALF, SPHERE_C, SPHERE_R, Scene
 
@@ -80,7 +81,7 @@ def test_miss_gives_zero(scene: Scene) -> None:
     assert find_contacts(scene.client, scene.box, pose) is None
     assert ferrari_canny(None, 0.5, torque_scale=SCALE) == 0.0
     assert not force_closure(None, 0.5)
-    q = evaluate_grasp(scene.client, scene.box, pose, np.random.default_rng(0), n_samples=4)
+    q = evaluate_grasp(scene.client, scene.box, pose, np.random.default_rng(0), model=WrenchModel(n_samples=4))
     assert q.ferrari_canny == 0.0 and q.robust_ferrari_canny == 0.0 and not q.force_closure
     assert not q.contacts_found
 
@@ -175,19 +176,21 @@ def test_force_closure_closed_form() -> None:
 def test_robust_metric(scene: Scene) -> None:
     c = scene.client
     pose = _pose(BOX_C)
-    a = robust_ferrari_canny(c, scene.box, pose, np.random.default_rng(7), n_samples=8)
-    b = robust_ferrari_canny(c, scene.box, pose, np.random.default_rng(7), n_samples=8)
+    a = robust_ferrari_canny(c, scene.box, pose, np.random.default_rng(7), model=WrenchModel(n_samples=8))
+    b = robust_ferrari_canny(c, scene.box, pose, np.random.default_rng(7), model=WrenchModel(n_samples=8))
     assert a == b > 0
     # No uncertainty: the robust metric is the nominal one.
-    q = evaluate_grasp(c, scene.box, pose, np.random.default_rng(0), n_samples=3, mu_std=0, trans_std=0, rot_std=0)
+    exact = WrenchModel(n_samples=3, mu_std=0, trans_std=0, rot_std=0)
+    q = evaluate_grasp(c, scene.box, pose, np.random.default_rng(0), model=exact)
     assert q.robust_ferrari_canny == pytest.approx(q.ferrari_canny, rel=1e-12)
     assert q.ferrari_canny == pytest.approx(
         ferrari_canny(find_contacts(c, scene.box, pose), 0.5, torque_scale=1 / characteristic_length(c, scene.box),
                       n_edges=8), rel=1e-12)
     # A grasp at the rim of the sphere is fragile: most perturbations lose force closure.
     rim = _pose(SPHERE_C, (0.012, 0.0, 0.0))
-    nominal = evaluate_grasp(c, scene.sphere, rim, np.random.default_rng(1), n_samples=32, trans_std=0.005)
-    centre = evaluate_grasp(c, scene.sphere, _pose(SPHERE_C), np.random.default_rng(1), n_samples=32, trans_std=0.005)
+    shaky = WrenchModel(n_samples=32, trans_std=0.005)
+    nominal = evaluate_grasp(c, scene.sphere, rim, np.random.default_rng(1), model=shaky)
+    centre = evaluate_grasp(c, scene.sphere, _pose(SPHERE_C), np.random.default_rng(1), model=shaky)
     assert centre.robust_ferrari_canny > nominal.robust_ferrari_canny
 
 
@@ -201,8 +204,10 @@ def test_characteristic_length_and_errors(scene: Scene) -> None:
         ferrari_canny(ct, 0.5, torque_scale=0.0)
     with pytest.raises(InputError, match="n_edges"):
         ferrari_canny(ct, 0.5, torque_scale=1.0, n_edges=2)
-    with pytest.raises(InputError, match="n_samples"):
-        evaluate_grasp(scene.client, scene.box, _pose(BOX_C), np.random.default_rng(0), n_samples=0)
+    with pytest.raises(ConfigError, match="n_samples"):
+        WrenchModel(n_samples=0)
+    with pytest.raises(InputError, match="model"):
+        evaluate_grasp(scene.client, scene.box, _pose(BOX_C), np.random.default_rng(0), model={"n_samples": 1})
     with pytest.raises(GraspError, match="world"):
         evaluate_grasp(scene.client, scene.box, GripperPose(BOX_C, TOP_DOWN, frame="camera"), np.random.default_rng(0))
 
@@ -213,12 +218,12 @@ def test_batched_labels_equal_one_at_a_time(scene: Scene) -> None:
     base = _pose(BOX_C).rotation
     rots = Rotation.from_rotvec(rng.normal(0, 0.2, (6, 3))).as_matrix() @ base
     pos = np.asarray(BOX_C) + rng.normal(0, 0.006, (6, 3))
-    batch = evaluate_grasps(c, scene.box, rots, pos, np.random.default_rng(3), n_samples=5)
+    batch = evaluate_grasps(c, scene.box, rots, pos, np.random.default_rng(3), model=WrenchModel(n_samples=5))
     gen = np.random.default_rng(3)
     for R, p, b in zip(rots, pos, batch):
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, p
-        single = evaluate_grasp(c, scene.box, GripperPose.from_transform(T), gen, n_samples=5)
+        single = evaluate_grasp(c, scene.box, GripperPose.from_transform(T), gen, model=WrenchModel(n_samples=5))
         # Same draws; the pose's quaternion round trip moves the rotation by ~1e-16 only.
         assert single.force_closure == b.force_closure and single.contacts_found == b.contacts_found
         assert single.ferrari_canny == pytest.approx(b.ferrari_canny, rel=1e-9, abs=1e-12)

@@ -10,6 +10,7 @@ import pytest
 
 from rtg.camera import backproject_pixels
 from rtg.grasp import (
+    WrenchModel,
     evaluate_grasp,
     extract_crops,
     find_contacts,
@@ -94,7 +95,7 @@ def test_crops_and_labels_on_a_scene(world_obs: tuple) -> None:
                     for u, v in g[:, :2]])
     np.testing.assert_allclose(centre, ref, atol=0.01)
     q = [evaluate_grasp(world.client, obj.body_id, image_grasp_to_pose(gi, obs.K, obs.T_world_cam), rng,
-                        n_samples=4) for gi in g]
+                        model=WrenchModel(n_samples=4)) for gi in g]
     eps = np.array([x.robust_ferrari_canny for x in q])
     assert np.all(eps >= 0) and np.all(np.isfinite(eps))
 

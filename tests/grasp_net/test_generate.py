@@ -13,6 +13,7 @@ from rtg.errors import ConfigError
 from rtg.grasp.crop import extract_crops
 from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px
 from rtg.grasp.quality import evaluate_grasp
+from rtg.grasp.wrench import WrenchModel
 from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.format import REQUIRED_FIELDS, SPLIT_NAMES
 from rtg.grasp_net.generate import (
@@ -111,12 +112,12 @@ def test_label_grasps_equals_evaluate_grasp(shard_scene, normal_model):
     mask = body == info.body_id
     g = sample_random_grasps(depth, mask, np.random.default_rng(1), 12, (0.005, 0.03))
     R, P = grasp_poses(g, cam.K, cam.T_world_cam)
-    fc, closure, robust = label_grasps(world.client, info.body_id, R, P, np.random.default_rng(9), n_samples=5,
-                                       pad_rays=2, normal_model=normal_model)
+    fc, closure, robust = label_grasps(world.client, info.body_id, R, P, np.random.default_rng(9),
+                                       model=WrenchModel.preset("dataset", n_samples=5, normal_model=normal_model))
     rng = np.random.default_rng(9)
     for i in range(len(g)):
         q = evaluate_grasp(world.client, info.body_id, image_grasp_to_pose(g[i], cam.K, cam.T_world_cam), rng,
-                           n_samples=5, pad_rays=2, n_edges=4, normal_model=normal_model)
+                           model=WrenchModel(n_samples=5, pad_rays=2, n_edges=4, normal_model=normal_model))
         assert fc[i] == pytest.approx(q.ferrari_canny, abs=1e-9)
         assert bool(closure[i]) == q.force_closure
         assert robust[i] == pytest.approx(q.robust_ferrari_canny, abs=1e-9)
