@@ -124,7 +124,8 @@ class GraspDatasetWriter:
         else:
             if self.path.exists() and not overwrite:
                 raise ConfigError(
-                    f"{self.path}: file exists; pass resume=True to continue it or overwrite=True to replace it"
+                    f"{self.path}: file exists; continue it with resume=True (rtg dataset generate --resume) or "
+                    "replace it with overwrite=True (--overwrite)"
                 )
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._f = h5py.File(self.path, "w")

@@ -198,7 +198,7 @@ def export_dexnet(
         raise ConfigError(f"datapoints_per_file: expected >= 1, found {datapoints_per_file}")
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
-        raise ConfigError(f"{out_dir}: folder exists and is not empty; pass overwrite=True")
+        raise ConfigError(f"{out_dir}: folder exists and is not empty; write into it with overwrite=True (--overwrite)")
     with GraspDatasetReader(h5_path) as r:
         (out_dir / "tensors").mkdir(parents=True, exist_ok=True)
         n = r.num_rows

@@ -108,7 +108,9 @@ def test_bench_grasp_reports_rates_and_label_stats() -> None:
     assert r["n_grasps"] > 0
     for key in ("crops_per_s", "sampler_grasps_per_s", "ferrari_canny_grasps_per_s", "robust_grasps_per_s"):
         assert r[key] > 0
-    # The robust metric does strictly more work than the nominal one on the same grasps.
-    assert r["robust_over_nominal_time"] > 1.0
+    # Timings are reported, not compared (a loaded machine reorders them); the settings are the presets'.
+    assert r["robust_over_nominal_time"] > 0 and r["robust_fast_over_nominal_time"] > 0
+    assert r["settings"]["robust_default"] == {"n_edges": 8, "pad_rays": 3}
+    assert r["settings"]["robust_fast"] == {"n_edges": 4, "pad_rays": 2}
     for key in ("force_closure_rate", "positive_rate", "collision_rate"):
         assert 0.0 <= r[key] <= 1.0

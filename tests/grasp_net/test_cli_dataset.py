@@ -24,3 +24,16 @@ def test_check_export_import_cli(small_h5: Path, tmp_path: Path, capsys) -> None
     capsys.readouterr()
     assert main(["dataset", "check", str(tmp_path / "bad.h5")]) == 1
     assert "bad.h5" in capsys.readouterr().err
+
+
+def test_existing_output_names_the_command_line_flags(small_h5: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "taken.h5"
+    out.write_bytes(b"x")
+    assert main(["dataset", "generate", "--out", str(out), "--split", "primitives", "--objects", "1", "--poses", "1",
+                 "--grasps-per-image", "2", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "--resume" in err and "--overwrite" in err
+    (tmp_path / "dx").mkdir()
+    (tmp_path / "dx" / "f").write_text("x")
+    assert main(["dataset", "export-dexnet", str(small_h5), "--out", str(tmp_path / "dx")]) == 1
+    assert "--overwrite" in capsys.readouterr().err
