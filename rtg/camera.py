@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rtg.errors import InputError
+from rtg.errors import GraspError, InputError
 
 __all__ = [
     "Intrinsics",
@@ -22,6 +22,7 @@ __all__ = [
     "check_intrinsics_for_image",
     "check_depth",
     "valid_mask",
+    "project_points",
     "backproject_pixels",
     "backproject_image",
 ]
@@ -138,6 +139,40 @@ def valid_mask(depth: np.ndarray, max_depth_m: float = np.inf) -> np.ndarray:
         return np.isfinite(depth) & (depth > 0.0) & (depth < max_depth_m)
 
 
+def _rows(x: object, width: int, name: str) -> tuple[np.ndarray, bool]:
+    """``x`` as (N, width) float64 rows, and whether it was one (width,) row."""
+    arr = np.asarray(x, dtype=np.float64)
+    single = arr.ndim == 1
+    arr = np.atleast_2d(arr)
+    if arr.ndim != 2 or arr.shape[-1] != width:
+        raise InputError(f"{name}: expected shape (N, {width}), found {np.shape(x)}")
+    return arr, single
+
+
+def project_points(points: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Project camera-frame points to pixels.
+
+    Args:
+        points: (N, 3) or (3,) float, metres in the camera frame, z > 0.
+        K: (3, 3) intrinsics, pixels.
+
+    Returns:
+        (N, 2) or (2,) float64 pixel coordinates (u, v).
+
+    Raises:
+        InputError: a malformed K or ``points`` not of shape (N, 3).
+        GraspError: a point is not in front of the camera (z ≤ 0).
+    """
+    K = check_intrinsics(K)
+    pts, single = _rows(points, 3, "points")
+    z = pts[:, 2]
+    if np.any(~(z > 0)):
+        raise GraspError(f"project: points must lie in front of the camera (z > 0), found min z {np.min(z)}")
+    uvw = pts @ K.T
+    uv = uvw[:, :2] / uvw[:, 2:3]
+    return uv[0] if single else uv
+
+
 def backproject_pixels(uv: np.ndarray, z: np.ndarray | float, K: np.ndarray) -> np.ndarray:
     """Back-project pixels at given depths to camera-frame points (any skew).
 
@@ -153,11 +188,7 @@ def backproject_pixels(uv: np.ndarray, z: np.ndarray | float, K: np.ndarray) -> 
         InputError: a malformed K or ``uv`` not of shape (N, 2).
     """
     K = check_intrinsics(K)
-    uv_arr = np.asarray(uv, dtype=np.float64)
-    single = uv_arr.ndim == 1
-    uv_arr = np.atleast_2d(uv_arr)
-    if uv_arr.shape[-1] != 2:
-        raise InputError(f"uv: expected shape (N, 2), found {np.shape(uv)}")
+    uv_arr, single = _rows(uv, 2, "uv")
     z_arr = np.broadcast_to(np.asarray(z, dtype=np.float64), (uv_arr.shape[0],))
     rays = np.column_stack([uv_arr, np.ones(len(uv_arr))]) @ np.linalg.inv(K).T  # (N, 3), ray z = 1
     pts = rays * z_arr[:, None]

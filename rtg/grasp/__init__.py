@@ -11,7 +11,7 @@ from rtg.camera import backproject_pixels as backproject  # the old name; rtg.pi
 from rtg.grasp.antipodal import AntipodalConfig, depth_edges, sample_antipodal
 from rtg.grasp.contacts import Contacts, find_contacts, find_contacts_batch, gripper_collides, pad_ray_offsets
 from rtg.grasp.crop import extract_crops, fill_depth_holes
-from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
+from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp
 from rtg.grasp.quality import (
     GraspQuality,
     characteristic_length,
@@ -67,7 +67,6 @@ __all__ = [
     "jaw_width_px",
     "pad_ray_offsets",
     "pose_to_image_grasp",
-    "project",
     "robust_ferrari_canny",
     "sample_antipodal",
     "wrap_angle",

@@ -1,4 +1,4 @@
-"""Image grasp ↔ 6-D gripper pose, and camera-point → pixel projection (back-projection: :mod:`rtg.camera`).
+"""Image grasp ↔ 6-D gripper pose (pixel ↔ camera-point projections: :mod:`rtg.camera`).
 
 Camera model: pinhole with intrinsics ``K = [[fx, s, cx], [0, fy, cy], [0, 0, 1]]`` (pixels), OpenCV camera
 frame (x right, y down, z forward), pixel centres at integer coordinates (u = column, v = row).
@@ -19,7 +19,6 @@ from rtg.errors import GraspError, InputError
 from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp, wrap_angle
 
 __all__ = [
-    "project",
     "image_grasp_to_pose",
     "pose_to_image_grasp",
     "jaw_width_px",
@@ -34,33 +33,6 @@ def _check_T(T: np.ndarray, name: str = "T_world_cam") -> np.ndarray:
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or not np.allclose(T[3], [0, 0, 0, 1]):
         raise InputError(f"{name}: expected a rigid transform (orthonormal rotation, last row 0 0 0 1)")
     return T
-
-
-def project(points: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Project camera-frame points to pixels.
-
-    Args:
-        points: (N, 3) or (3,) float, metres in the camera frame, z > 0.
-        K: (3, 3) intrinsics.
-
-    Returns:
-        (N, 2) or (2,) float64 pixel coordinates (u, v).
-
-    Raises:
-        GraspError: a point is not in front of the camera (z ≤ 0).
-    """
-    K = check_intrinsics(K)
-    pts = np.asarray(points, dtype=np.float64)
-    single = pts.ndim == 1
-    pts = np.atleast_2d(pts)
-    if pts.shape[-1] != 3:
-        raise InputError(f"points: expected shape (N, 3), found {np.shape(points)}")
-    z = pts[:, 2]
-    if np.any(~(z > 0)):
-        raise GraspError(f"project: points must lie in front of the camera (z > 0), found min z {np.min(z)}")
-    uvw = pts @ K.T
-    uv = uvw[:, :2] / uvw[:, 2:3]
-    return uv[0] if single else uv
 
 
 def _as_grasp_array(g: ImageGrasp | np.ndarray) -> np.ndarray:

@@ -563,6 +563,12 @@ def generate_primitives(out_dir: Path | None = None, names: tuple[str, ...] = PR
     return {n: write_primitive(build_primitive(n), root) for n in names}
 
 
+def _shipped(name: str, *parts: str) -> Path:
+    if name not in PRIMITIVE_NAMES:
+        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
+    return data_path("objects", "primitives", name, *parts)
+
+
 def primitive_dir(name: str) -> Path:
     """The shipped folder of one primitive (``data/objects/primitives/<name>``).
 
@@ -570,9 +576,7 @@ def primitive_dir(name: str) -> Path:
         ConfigError: unknown name.
         AssetError: the folder is missing (run ``scripts/make_primitives.py``).
     """
-    if name not in PRIMITIVE_NAMES:
-        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
-    return data_path("objects", "primitives", name)
+    return _shipped(name)
 
 
 def primitive_urdf(name: str) -> Path:
@@ -582,6 +586,4 @@ def primitive_urdf(name: str) -> Path:
         ConfigError: unknown name.
         AssetError: the file is missing (run ``scripts/make_primitives.py``).
     """
-    if name not in PRIMITIVE_NAMES:
-        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
-    return data_path("objects", "primitives", name, f"{name}.urdf")
+    return _shipped(name, f"{name}.urdf")

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from rtg.camera import backproject_pixels
+from rtg.camera import backproject_pixels, project_points
 from rtg.errors import GraspError, InputError
-from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
+from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp
 from rtg.grasp.types import GripperPose, wrap_angle
 
 K = np.array([[525.0, 0.0, 319.5], [0.0, 525.0, 239.5], [0.0, 0.0, 1.0]])
@@ -55,7 +55,7 @@ def test_pose_in_camera_frame_properties(g: tuple, Kmat: np.ndarray) -> None:
     np.testing.assert_allclose(pose.position[2], z, rtol=1e-12)
     # Independent check: the jaw endpoints, projected, lie along image angle theta around (u, v).
     ends = pose.position + np.outer([-0.02, 0.02], pose.jaw_axis)
-    uv = project(ends, Kmat)
+    uv = project_points(ends, Kmat)
     np.testing.assert_allclose(uv.mean(axis=0), [u, v], atol=1e-6)
     d = uv[1] - uv[0]
     assert abs(wrap_angle(np.arctan2(d[1], d[0]) - theta)) < 1e-7
@@ -94,13 +94,13 @@ def test_project_backproject_inverse() -> None:
     rng = np.random.default_rng(0)
     pts = np.column_stack([rng.uniform(-0.5, 0.5, (50, 2)), rng.uniform(0.2, 2.0, 50)])
     for Kmat in (K, K_ANISO):
-        uv = project(pts, Kmat)
+        uv = project_points(pts, Kmat)
         np.testing.assert_allclose(uv[:, 0], Kmat[0, 0] * pts[:, 0] / pts[:, 2] + Kmat[0, 2])
         np.testing.assert_allclose(backproject_pixels(uv, pts[:, 2], Kmat), pts, atol=1e-12)
-    assert project(pts[0], K).shape == (2,)
+    assert project_points(pts[0], K).shape == (2,)
     assert backproject_pixels(np.array([1.0, 2.0]), 0.5, K).shape == (3,)
     with pytest.raises(GraspError):
-        project(np.array([0.0, 0.0, -1.0]), K)
+        project_points(np.array([0.0, 0.0, -1.0]), K)
 
 
 def test_jaw_width_px() -> None:
@@ -108,7 +108,7 @@ def test_jaw_width_px() -> None:
     # Independent: project the two open fingertips of a pose at depth z.
     pose = image_grasp_to_pose(np.array([320.0, 240.0, 0.7, 0.0]), K)
     ends = pose.position + np.outer([-0.04, 0.04], pose.jaw_axis)
-    uv = project(ends, K)
+    uv = project_points(ends, K)
     assert np.linalg.norm(uv[1] - uv[0]) == pytest.approx(jaw_width_px(0.08, 0.7, K), rel=1e-12)
     np.testing.assert_allclose(jaw_width_px(0.05, np.array([0.5, 1.0]), K), [52.5, 26.25])
     with pytest.raises(GraspError):

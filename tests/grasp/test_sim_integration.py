@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from rtg.camera import backproject_pixels
+from rtg.camera import backproject_pixels, project_points
 from rtg.grasp import (
     WrenchModel,
     evaluate_grasp,
@@ -16,7 +16,6 @@ from rtg.grasp import (
     find_contacts,
     image_grasp_to_pose,
     pose_to_image_grasp,
-    project,
     sample_antipodal,
 )
 
@@ -73,7 +72,7 @@ def test_sampled_grasps_touch_their_object(world_obs: tuple) -> None:
             # The contacts project near the grasp's jaw line in the image, inside the object's silhouette
             # grown by a few pixels (contacts lie on the object's sides).
             T_cam_world = np.linalg.inv(obs.T_world_cam)
-            uvc = project(_cam_to_world(T_cam_world, ct.points), obs.K)
+            uvc = project_points(_cam_to_world(T_cam_world, ct.points), obs.K)
             near = cv2.dilate(mask.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
             iu = np.clip(np.rint(uvc).astype(int), 0, [obs.depth.shape[1] - 1, obs.depth.shape[0] - 1])
             assert np.all(near[iu[:, 1], iu[:, 0]])

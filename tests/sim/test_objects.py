@@ -22,6 +22,7 @@ from rtg.sim.objects import (
     world_aabb,
 )
 from rtg.sim.primitives import PRIMITIVE_NAMES
+from tests.sim._raycast import ray_extent
 
 
 @pytest.fixture()
@@ -168,28 +169,6 @@ def test_size_report_is_consistent() -> None:
         size_report("test", percentiles=(120,))
 
 
-def _ray_extent(client: BulletClient, body: int, centre: np.ndarray, half: float = 0.07, n: int = 106) -> np.ndarray:
-    """(2, 3) min / max of the surface that grids of rays along ±x, ±y, ±z see (spacing 1.3 mm)."""
-    g = np.linspace(-half, half, n)
-    a, b = (m.ravel() for m in np.meshgrid(g, g))
-    out = np.stack([np.full(3, np.inf), np.full(3, -np.inf)])
-    for axis in range(3):
-        others = [i for i in range(3) if i != axis]
-        for sign in (1.0, -1.0):
-            start = np.tile(centre, (len(a), 1))
-            start[:, others[0]] += a
-            start[:, others[1]] += b
-            end = start.copy()
-            start[:, axis] += sign * 0.2
-            end[:, axis] -= sign * 0.2
-            pts = np.array([h[3] for h in client.rayTestBatch(start.tolist(), end.tolist()) if h[0] == body])
-            if sign > 0:
-                out[1, axis] = pts[:, axis].max()
-            else:
-                out[0, axis] = pts[:, axis].min()
-    return out
-
-
 def test_world_aabb_is_tight_where_pybullet_is_loose(client: BulletClient) -> None:
     rng = np.random.default_rng(3)
     assets = [a for a in list_assets("test") if a.name in ("random_urdfs/690", "random_urdfs/120", "random_urdfs/000")]
@@ -201,7 +180,7 @@ def test_world_aabb_is_tight_where_pybullet_is_loose(client: BulletClient) -> No
         centre = np.array([0.1, -0.2, 1.0])
         body = client.loadURDF(str(a.urdf), centre.tolist(), q.tolist(), globalScaling=a.scale)
         lo, hi = world_aabb(client, body, a)
-        rays = _ray_extent(client, body, centre)
+        rays = ray_extent(client, body, centre, half=0.07, n=106)
         # rays see the surface plus PyBullet's ~1 mm margin; the grid may miss a sharp corner by ~1 mm
         np.testing.assert_array_less(rays[0], lo + 0.0015)
         np.testing.assert_array_less(lo - 0.0025, rays[0])

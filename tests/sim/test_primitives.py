@@ -23,6 +23,7 @@ from rtg.sim.primitives import (
     mass_properties,
     primitive_urdf,
 )
+from tests.sim._raycast import ray_extent
 
 # Nominal sizes from the task (metres), written out independently of the generator's constants.
 MUG_HANDLE_REACH = 0.0325 - 0.00175 + 0.020 + 0.004  # wall mid-line + arc radius + tube radius
@@ -51,31 +52,6 @@ def _load(client: BulletClient, name: str, pos=(0.0, 0.0, 1.0), yaw: float = 0.0
     return client.loadURDF(str(primitive_urdf(name)), list(pos), quat)
 
 
-def _ray_extent(client: BulletClient, body: int, centre: np.ndarray, half: float = 0.08, n: int = 41) -> np.ndarray:
-    """(2, 3) min / max of the surface PyBullet's ray casts see, from grids of rays along ±x, ±y, ±z."""
-    g = np.linspace(-half, half, n)
-    a, b = np.meshgrid(g, g)
-    a, b = a.ravel(), b.ravel()
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for axis in range(3):
-        others = [i for i in range(3) if i != axis]
-        for sign in (1.0, -1.0):
-            start = np.tile(centre, (len(a), 1))
-            start[:, others[0]] += a
-            start[:, others[1]] += b
-            end = start.copy()
-            start[:, axis] += sign * 0.2
-            end[:, axis] -= sign * 0.2
-            hits = client.rayTestBatch(start.tolist(), end.tolist())
-            pts = np.array([h[3] for h in hits if h[0] == body])
-            assert len(pts) > 0
-            if sign > 0:
-                hi[axis] = pts[:, axis].max()
-            else:
-                lo[axis] = pts[:, axis].min()
-    return np.stack([lo, hi])
-
-
 @pytest.mark.parametrize("name", PRIMITIVE_NAMES)
 def test_loads_with_mass_friction_and_nominal_size(client: BulletClient, name: str) -> None:
     body = _load(client, name)
@@ -84,7 +60,7 @@ def test_loads_with_mass_friction_and_nominal_size(client: BulletClient, name: s
     assert 0.05 <= info[0] <= 0.25
     assert info[1] == pytest.approx(PRIMITIVE_FRICTION)
     # the surface that rays (and contacts) see: nominal size within 3 mm (PyBullet's margin is ~1 mm)
-    ext = _ray_extent(client, body, np.array([0.0, 0.0, 1.0]))
+    ext = ray_extent(client, body, np.array([0.0, 0.0, 1.0]), half=0.08, n=41)
     np.testing.assert_allclose(ext[1] - ext[0], NOMINAL[name], atol=TOL)
     # PyBullet's AABB is a conservative bound: it contains that surface and adds at most ~4 mm a side
     lo, hi = map(np.array, client.getAABB(body))
@@ -161,7 +137,7 @@ def test_dropped_on_a_plane_settles_upright(client: BulletClient, name: str) -> 
     v, w = client.getBaseVelocity(body)
     assert np.linalg.norm(v) < 0.01 and np.linalg.norm(w) < 0.1
     # standing on its bottom: the lowest surface point is on the plane (within the ~1 mm margin)
-    ext = _ray_extent(client, body, np.array([p2[0], p2[1], NOMINAL[name][2] / 2]))
+    ext = ray_extent(client, body, np.array([p2[0], p2[1], NOMINAL[name][2] / 2]), half=0.08, n=41)
     assert abs(ext[0, 2]) < 0.0025
     assert ext[1, 2] == pytest.approx(NOMINAL[name][2], abs=TOL)
 
