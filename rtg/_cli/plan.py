@@ -24,13 +24,13 @@ image, or on a false-colour depth image without one) and ``plan.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from rtg._cli._common import add_json_argument, write_json
 from rtg.bo_search.grasp_search import SEARCH_METHODS
 from rtg.errors import ConfigError
+from rtg.jsonio import dumps
 
 __all__ = ["add_arguments", "run"]
 
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
                                 query=query, search=args.search, budget=args.budget, model=args.model,
                                 rng=args.seed)
     doc = result.to_dict()
-    print(json.dumps(doc, indent=2))
+    print(dumps(doc))
     if args.json:
         write_json(doc, args.json)
     if args.out:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from rtg.grasp.antipodal import AntipodalConfig, depth_edges, sample_antipodal
 from rtg.grasp.contacts import Contacts, find_contacts, find_contacts_batch, gripper_collides, pad_ray_offsets
 from rtg.grasp.crop import extract_crops, fill_depth_holes
-from rtg.grasp.geometry import backproject, image_grasp_to_pose, jaw_width_px, pose_to_image_grasp, project
+from rtg.grasp.geometry import image_grasp_to_pose, jaw_width_px, pose_to_image_grasp
 from rtg.grasp.quality import (
     GraspQuality,
     characteristic_length,
@@ -33,6 +33,7 @@ from rtg.grasp.types import (
     ImageGrasp,
     wrap_angle,
 )
+from rtg.grasp.wrench import WrenchModel
 
 __all__ = [
     "AntipodalConfig",
@@ -45,9 +46,9 @@ __all__ = [
     "GraspQuality",
     "GripperPose",
     "ImageGrasp",
+    "WrenchModel",
     "PALM_SIZE",
     "PANDA_MAX_WIDTH",
-    "backproject",
     "characteristic_length",
     "contact_wrenches",
     "depth_edges",
@@ -64,7 +65,6 @@ __all__ = [
     "jaw_width_px",
     "pad_ray_offsets",
     "pose_to_image_grasp",
-    "project",
     "robust_ferrari_canny",
     "sample_antipodal",
     "wrap_angle",

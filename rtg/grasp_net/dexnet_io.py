@@ -19,6 +19,7 @@ from tqdm.auto import tqdm
 from rtg.errors import ConfigError, DatasetFormatError
 from rtg.grasp_net.dataset import GraspDatasetReader, GraspDatasetWriter
 from rtg.grasp_net.format import DEFAULT_METRIC_THRESH, FORMAT_VERSION, OPTIONAL_FIELDS, REQUIRED_FIELDS, field_spec
+from rtg.jsonio import write_json
 
 __all__ = ["import_dexnet", "export_dexnet", "DATAPOINTS_PER_FILE"]
 
@@ -197,7 +198,7 @@ def export_dexnet(
         raise ConfigError(f"datapoints_per_file: expected >= 1, found {datapoints_per_file}")
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
-        raise ConfigError(f"{out_dir}: folder exists and is not empty; pass overwrite=True")
+        raise ConfigError(f"{out_dir}: folder exists and is not empty; write into it with overwrite=True (--overwrite)")
     with GraspDatasetReader(h5_path) as r:
         (out_dir / "tensors").mkdir(parents=True, exist_ok=True)
         n = r.num_rows
@@ -230,7 +231,5 @@ def export_dexnet(
                 "seed": r.seed,
             },
         }
-    tmp = out_dir / "config.json.tmp"
-    tmp.write_text(json.dumps(config, indent=2))
-    os.replace(tmp, out_dir / "config.json")
+    write_json(config, out_dir / "config.json")
     return n

@@ -276,12 +276,12 @@ def reach_and_grasp(config: EpisodeConfig, world, obs, pose_camera, obstacles, t
 
 def _camera_points(obs, mask: np.ndarray) -> np.ndarray:
     """(N, 3) camera-frame points of the mask's pixels with a valid depth, metres."""
-    from rtg.grasp import backproject
+    from rtg.camera import backproject_pixels
 
     v, u = np.nonzero(mask)
     z = obs.depth[v, u].astype(np.float64)
     ok = np.isfinite(z) & (z > 0)
-    return backproject(np.c_[u[ok], v[ok]], z[ok], obs.K)
+    return backproject_pixels(np.c_[u[ok], v[ok]], z[ok], obs.K)
 
 
 def _world_points(obs, mask: np.ndarray) -> np.ndarray:

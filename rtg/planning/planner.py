@@ -28,15 +28,17 @@ from typing import Any
 import numpy as np
 
 from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspSearchConfig, plan_grasp
+from rtg.camera import check_depth, check_intrinsics, check_intrinsics_for_image
 from rtg.detect.discovery import DiscoveryConfig, GrabCutDiscovery
 from rtg.detect.geometry import Plane
 from rtg.detect.query import Query, select
 from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionError, DetectionFailed, GraspError, InputError, SearchError
-from rtg.grasp.geometry import check_intrinsics, image_grasp_to_pose, pose_to_image_grasp
+from rtg.grasp.geometry import image_grasp_to_pose, pose_to_image_grasp
 from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp
 from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
 from rtg.planning.virtual_view import VirtualView, top_down_view, view_tilt_deg
+from rtg.rng import as_generator
 
 __all__ = ["PlannerConfig", "Planner", "PlanResult", "Located", "VIEWS"]
 
@@ -230,32 +232,6 @@ class PlanResult:
         return out
 
 
-def _as_generator(rng: np.random.Generator | int | None) -> np.random.Generator:
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if rng is None:
-        return np.random.default_rng(0)
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
-        return np.random.default_rng(int(rng))
-    raise ConfigError(f"rng: expected a numpy Generator or an int seed >= 0, found {rng!r}")
-
-
-def _check_depth(depth: object) -> np.ndarray:
-    if not isinstance(depth, np.ndarray):
-        raise InputError(f"depth: expected an (H, W) float numpy array in metres, found {type(depth).__name__}")
-    if depth.ndim == 3 and depth.shape[2] == 1:
-        depth = depth[..., 0]
-    if depth.ndim != 2 or depth.shape[0] < 8 or depth.shape[1] < 8:
-        raise InputError(f"depth: expected shape (H, W) with H, W >= 8, found {depth.shape}")
-    if not np.issubdtype(depth.dtype, np.floating):
-        raise InputError(f"depth: expected a float array in metres, found dtype {depth.dtype} (a millimetre image? "
-                         "divide by 1000 or use rtg.planning.load_depth)")
-    out = depth.astype(np.float32, copy=True)
-    with np.errstate(invalid="ignore"):
-        out[~(np.isfinite(out) & (out > 0))] = np.nan
-    return out
-
-
 def _check_color(color: object, shape: tuple[int, int]) -> np.ndarray | None:
     if color is None:
         return None
@@ -333,7 +309,7 @@ class Planner:
         timings: dict[str, float] = {}
         t = time.perf_counter()
         q = self._check_query(query)
-        gen = _as_generator(rng)
+        gen = as_generator(rng, default_seed=0)
         depth, K, color = self._check_images(depth, K, color)
         timings["validate"] = time.perf_counter() - t
         return self._locate(depth, K, color, q, gen, timings)
@@ -371,7 +347,7 @@ class Planner:
         timings: dict[str, float] = {}
         t = time.perf_counter()
         q = self._check_query(query)
-        gen = _as_generator(rng)
+        gen = as_generator(rng, default_seed=0)
         depth, K, color = self._check_images(depth, K, color)
         if region is not None:
             region = np.asarray(region)
@@ -470,9 +446,7 @@ class Planner:
 
     @staticmethod
     def _check_images(depth: object, K: object, color: object) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        from rtg.planning.io import check_intrinsics_for_image
-
-        d = _check_depth(depth)
+        d = check_depth(depth)
         Kc = check_intrinsics_for_image(check_intrinsics(K), d.shape, "depth image")
         return d, Kc, _check_color(color, d.shape)
 

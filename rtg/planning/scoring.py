@@ -51,7 +51,7 @@ def crop_size_for(K: np.ndarray, *, train_fx: float = 525.0, train_crop_size: in
     Raises:
         InputError: pixels too far from square, or a focal length too small for the network's input.
     """
-    from rtg.grasp.geometry import check_intrinsics
+    from rtg.camera import check_intrinsics
 
     K = check_intrinsics(K)
     fx, fy = float(K[0, 0]), float(K[1, 1])

@@ -28,8 +28,6 @@ files.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +35,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from rtg.errors import ConfigError
+from rtg.jsonio import atomic_path
 from rtg.paths import data_path
 
 __all__ = [
@@ -465,16 +464,8 @@ def _hull_mesh(points: np.ndarray) -> Mesh:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "w", newline="\n") as fh:
+        fh.write(text)
 
 
 def _geometry_xml(piece: CollisionPiece, filename: str | None) -> str:
@@ -572,6 +563,12 @@ def generate_primitives(out_dir: Path | None = None, names: tuple[str, ...] = PR
     return {n: write_primitive(build_primitive(n), root) for n in names}
 
 
+def _shipped(name: str, *parts: str) -> Path:
+    if name not in PRIMITIVE_NAMES:
+        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
+    return data_path("objects", "primitives", name, *parts)
+
+
 def primitive_dir(name: str) -> Path:
     """The shipped folder of one primitive (``data/objects/primitives/<name>``).
 
@@ -579,9 +576,7 @@ def primitive_dir(name: str) -> Path:
         ConfigError: unknown name.
         AssetError: the folder is missing (run ``scripts/make_primitives.py``).
     """
-    if name not in PRIMITIVE_NAMES:
-        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
-    return data_path("objects", "primitives", name)
+    return _shipped(name)
 
 
 def primitive_urdf(name: str) -> Path:
@@ -591,6 +586,4 @@ def primitive_urdf(name: str) -> Path:
         ConfigError: unknown name.
         AssetError: the file is missing (run ``scripts/make_primitives.py``).
     """
-    if name not in PRIMITIVE_NAMES:
-        raise ConfigError(f"primitive name: expected one of {PRIMITIVE_NAMES}, found {name!r}")
-    return data_path("objects", "primitives", name, f"{name}.urdf")
+    return _shipped(name, f"{name}.urdf")

@@ -8,14 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
+from rtg.camera import backproject_pixels, project_points
 from rtg.grasp import (
-    backproject,
+    WrenchModel,
     evaluate_grasp,
     extract_crops,
     find_contacts,
     image_grasp_to_pose,
     pose_to_image_grasp,
-    project,
     sample_antipodal,
 )
 
@@ -43,7 +43,7 @@ def test_backprojected_depth_matches_ray_casts(world_obs: tuple) -> None:
     H, W = obs.depth.shape
     uv = np.column_stack([rng.integers(40, W - 40, 40), rng.integers(40, H - 40, 40)]).astype(np.float64)
     z = obs.depth[uv[:, 1].astype(int), uv[:, 0].astype(int)].astype(np.float64)
-    pts = _cam_to_world(obs.T_world_cam, backproject(uv, z, obs.K))
+    pts = _cam_to_world(obs.T_world_cam, backproject_pixels(uv, z, obs.K))
     origin = obs.T_world_cam[:3, 3]
     ends = origin + (pts - origin) * 1.2
     hits = world.client.rayTestBatch([origin.tolist()] * len(pts), ends.tolist())
@@ -72,7 +72,7 @@ def test_sampled_grasps_touch_their_object(world_obs: tuple) -> None:
             # The contacts project near the grasp's jaw line in the image, inside the object's silhouette
             # grown by a few pixels (contacts lie on the object's sides).
             T_cam_world = np.linalg.inv(obs.T_world_cam)
-            uvc = project(_cam_to_world(T_cam_world, ct.points), obs.K)
+            uvc = project_points(_cam_to_world(T_cam_world, ct.points), obs.K)
             near = cv2.dilate(mask.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
             iu = np.clip(np.rint(uvc).astype(int), 0, [obs.depth.shape[1] - 1, obs.depth.shape[0] - 1])
             assert np.all(near[iu[:, 1], iu[:, 0]])
@@ -94,6 +94,6 @@ def test_crops_and_labels_on_a_scene(world_obs: tuple) -> None:
                     for u, v in g[:, :2]])
     np.testing.assert_allclose(centre, ref, atol=0.01)
     q = [evaluate_grasp(world.client, obj.body_id, image_grasp_to_pose(gi, obs.K, obs.T_world_cam), rng,
-                        n_samples=4) for gi in g]
+                        model=WrenchModel(n_samples=4)) for gi in g]
     eps = np.array([x.robust_ferrari_canny for x in q])
     assert np.all(eps >= 0) and np.all(np.isfinite(eps))
