@@ -7,7 +7,8 @@ A thin dispatcher: every leaf subcommand lives in its own module under :mod:`rtg
   library and returns the exit status.
 
 The table below is the one place that lists subcommands, so ``rtg --help`` works without importing torch
-or PyBullet. A subcommand whose module does not exist yet says so plainly (exit status 2).
+or PyBullet. The options of most subcommands are built from the library's config dataclasses
+(:mod:`rtg._cli._config_args`), so ``rtg <command> --help`` shows each default as the config holds it.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from rtg.errors import NotBuiltError, RtgError
+from rtg.errors import RtgError
 
 __all__ = ["main", "COMMANDS"]
 
@@ -30,42 +31,36 @@ class Command:
     words: tuple[str, ...]
     help: str
     module: str
-    issue: str
 
 
 COMMANDS: tuple[Command, ...] = (
-    Command(("demo",), "one full reach-to-grasp episode with the shipped model: report + video", "demo", "episodes"),
-    Command(("render",), "render one seeded scene to PNG (rgb, depth, segmentation)", "render", "foundation"),
-    Command(("dataset", "generate"), "generate a Dex-Net-format HDF5 grasp dataset in simulation", "dataset_generate", "dataset"),
-    Command(("dataset", "import-dexnet"), "Dex-Net 2.0 tensor folder -> HDF5", "dataset_import", "dataset"),
-    Command(("dataset", "export-dexnet"), "HDF5 -> Dex-Net 2.0 tensor folder", "dataset_export", "dataset"),
-    Command(("dataset", "check"), "fields, shapes, NaN/Inf, label balance of an HDF5 dataset", "dataset_check", "dataset"),
-    Command(("train",), "train a GQ-CNN from an HDF5 dataset (SGD with momentum)", "train", "grasp-quality network"),
-    Command(("evaluate-net",), "accuracy / precision / recall / AUC of a checkpoint on a dataset", "evaluate_net", "grasp-quality network"),
-    Command(("plan",), "plan a grasp on a user's own depth image", "plan", "plan"),
-    Command(("episodes",), "run N reach-to-grasp episodes and report per-component success", "episodes", "episodes"),
-    Command(("bench", "sim"), "benchmark the simulator: render ms/frame, steps/s, reset time", "bench_sim", "foundation"),
-    Command(("bench", "detect"), "benchmark object discovery on seeded scenes", "bench_detect", "object discovery"),
-    Command(("bench", "bo"), "the seed paper's grasp-search benchmark (trials to 20/10/5 %)", "bench_bo", "Bayesian grasp search"),
-    Command(("bench", "bo-physics"), "the grasp-search benchmark's quality against the hand's close-and-lift", "bench_bo_physics", "Bayesian grasp search"),
-    Command(("bench", "trajectory"), "compare trajectory generators and optimisers", "bench_trajectory", "reaching motion"),
-    Command(("bench", "net"), "GQ-CNN speed against the machine's conv FLOP/s limit", "bench_net", "grasp-quality network"),
-    Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset", "dataset"),
-    Command(("bench", "plan"), "seconds from files to grasp (rtg plan) on 640x480 scenes", "bench_plan", "plan"),
-    Command(("bench", "soak"), "many episodes in one process: memory and PyBullet clients", "bench_soak", "episodes"),
+    Command(("demo",), "one full reach-to-grasp episode with the shipped model: report + video", "demo"),
+    Command(("render",), "render one seeded scene to PNG (rgb, depth, segmentation)", "render"),
+    Command(("dataset", "generate"), "generate a Dex-Net-format HDF5 grasp dataset in simulation", "dataset_generate"),
+    Command(("dataset", "import-dexnet"), "Dex-Net 2.0 tensor folder -> HDF5", "dataset_import"),
+    Command(("dataset", "export-dexnet"), "HDF5 -> Dex-Net 2.0 tensor folder", "dataset_export"),
+    Command(("dataset", "check"), "fields, shapes, NaN/Inf, label balance of an HDF5 dataset", "dataset_check"),
+    Command(("train",), "train a GQ-CNN from an HDF5 dataset (SGD with momentum)", "train"),
+    Command(("evaluate-net",), "accuracy / precision / recall / AUC of a checkpoint on a dataset", "evaluate_net"),
+    Command(("plan",), "plan a grasp on a user's own depth image", "plan"),
+    Command(("episodes",), "run N reach-to-grasp episodes and report per-component success", "episodes"),
+    Command(("bench", "sim"), "benchmark the simulator: render ms/frame, steps/s, reset time", "bench_sim"),
+    Command(("bench", "detect"), "benchmark object discovery on seeded scenes", "bench_detect"),
+    Command(("bench", "bo"), "the seed paper's grasp-search benchmark (trials to 20/10/5 %)", "bench_bo"),
+    Command(("bench", "bo-physics"), "the grasp-search benchmark's quality against the hand's close-and-lift", "bench_bo_physics"),
+    Command(("bench", "trajectory"), "compare trajectory generators and optimisers", "bench_trajectory"),
+    Command(("bench", "net"), "GQ-CNN speed against the machine's conv FLOP/s limit", "bench_net"),
+    Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset"),
+    Command(("bench", "plan"), "seconds from files to grasp (rtg plan) on 640x480 scenes", "bench_plan"),
+    Command(("bench", "soak"), "many episodes in one process: memory and PyBullet clients", "bench_soak"),
 )
-
-
-def _module_exists(name: str) -> bool:
-    return importlib.util.find_spec(f"rtg._cli.{name}") is not None
 
 
 def _top_help() -> str:
     lines = ["usage: rtg <command> [options]", "", "rtg: robotic reach-to-grasp learning", "", "commands:"]
     width = max(len(" ".join(c.words)) for c in COMMANDS)
     for c in COMMANDS:
-        built = "" if _module_exists(c.module) else f"  [not built yet: {c.issue} issue]"
-        lines.append(f"  {' '.join(c.words):<{width}}  {c.help}{built}")
+        lines.append(f"  {' '.join(c.words):<{width}}  {c.help}")
     lines += ["", "Run 'rtg <command> --help' for the options of one command."]
     return "\n".join(lines)
 
@@ -99,18 +94,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"rtg: unknown command {argv[0]!r}; run 'rtg --help'", file=sys.stderr)
         return 2
     name = " ".join(cmd.words)
-    if not _module_exists(cmd.module):
-        print(f"rtg {name}: not built yet (part of the {cmd.issue} issue)", file=sys.stderr)
-        return 2
     module = importlib.import_module(f"rtg._cli.{cmd.module}")
     parser = argparse.ArgumentParser(prog=f"rtg {name}", description=cmd.help)
     module.add_arguments(parser)
     args = parser.parse_args(rest)
     try:
         return int(module.run(args) or 0)
-    except NotBuiltError as exc:
-        print(f"rtg {name}: {exc}", file=sys.stderr)
-        return 2
     except RtgError as exc:
         print(f"rtg {name}: error: {exc}", file=sys.stderr)
         return 1

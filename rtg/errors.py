@@ -23,7 +23,6 @@ __all__ = [
     "TrainingError",
     "SearchError",
     "TrajectoryError",
-    "NotBuiltError",
 ]
 
 
@@ -77,7 +76,3 @@ class SearchError(RtgError, ValueError):
 
 class TrajectoryError(RtgError, ValueError):
     """Trajectory generation or optimisation got bad demonstrations, goals, horizons or models."""
-
-
-class NotBuiltError(RtgError, NotImplementedError):
-    """A subcommand or feature that is part of the design but not built yet (says which issue owns it)."""

@@ -14,15 +14,15 @@ JSON (``--json PATH``):
   otherwise, misses/collisions at a floor below every signed value) or ``eps`` (0 without force closure).
   Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
   metrics, since the signed value is ε wherever it is positive), so only force-closure grasps count;
-* ``config.normal_model``: the contact-normal model (``--normal-model crease|patch|pad``, default ``crease``,
+* ``config.normal_model``: the contact-normal model (``--normal-model crease|patch|pad``,
   :mod:`rtg.grasp.contacts`);
 * ``config``, ``paper`` (the seed table), ``plots`` (PNG paths), ``wall_seconds``.
 
-Tuned EI defaults (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a label
-GP on misses/collisions at the problem's floor) and ``--ei-xi 0.5``; ``--no-failure-aware --ei-xi 0.01``
-gives the earlier plain-EI benchmark. GP-UCB and EI start from ``--n-init 1`` random trial (the paper's protocol;
-``--n-init 3`` gives the tables before it became the default). The star prism's paper figure (105 trials) needs
-``--budget 120``.
+The EI defaults are tuned (method-level, the same for every object): ``--failure-aware`` (EI × P(success), a
+label GP on misses/collisions at the problem's floor) and ``--ei-xi``; ``--no-failure-aware --ei-xi 0.01``
+gives the earlier plain-EI benchmark. GP-UCB and EI start from ``--n-init`` random trials (one is the paper's
+protocol; ``--n-init 3`` gives the tables before it became the default). The star prism's paper figure (105
+trials) needs ``--budget 120``.
 
 With ``--json PATH`` the finished parts (each object's grid optimum, each method's seeds) are kept in
 ``PATH.partial`` as they finish; ``--resume`` continues an interrupted run from it (same options, same
@@ -35,9 +35,17 @@ import argparse
 import time
 from pathlib import Path
 
-from rtg._cli._common import comma_list
-from rtg.bo_search.benchmark import BENCH_METHODS, PRIMITIVES, BenchConfig, measure_overhead, run_benchmark, save_json
-from rtg.bo_search.search import UNINFORMED
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
+from rtg.bo_search.benchmark import (
+    BENCH_METHODS,
+    METRICS,
+    PRIMITIVES,
+    BenchConfig,
+    measure_overhead,
+    run_benchmark,
+    save_json,
+)
+from rtg.bo_search.search import UNINFORMED, WARPS
 from rtg.errors import ConfigError
 from rtg.grasp.types import NORMAL_MODELS
 
@@ -47,35 +55,13 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--objects", type=comma_list, default=PRIMITIVES,
-                        help="comma-separated primitives (default: all six)")
-    parser.add_argument("--methods", type=comma_list, default=("ucb", "ei", "random", "cem"),
-                        help=f"comma-separated methods from {sorted(BENCH_METHODS)}")
-    parser.add_argument("--repeats", type=int, default=20, help="seeds per object and method (default 20)")
-    parser.add_argument("--budget", type=int, default=60, help="trials per search (default 60)")
-    parser.add_argument("--dims", type=comma_list, default=("2",), help="'2', '4' or '2,4' (default 2)")
-    parser.add_argument("--seed", type=int, default=0, help="base seed")
-    parser.add_argument("--metric", choices=("signed", "eps"), default="signed",
-                        help="objective: signed Ferrari-Canny (default) or plain epsilon")
-    parser.add_argument("--uninformed", choices=UNINFORMED, default="acquisition",
-                        help="GP-UCB and EI while every observation is equal (all misses): the plain acquisition "
-                             "(default) or the point that most reduces the integrated variance ('imse')")
-    parser.add_argument("--warp", choices=("rank", "none"), default="rank",
-                        help="output warping of the GP methods (default rank: Gaussian copula)")
-    parser.add_argument("--failure-aware", action=argparse.BooleanOptionalAction, default=True,
-                        help="EI weighted by P(success) from a label GP on misses/collisions (default on)")
-    parser.add_argument("--ei-xi", type=float, default=0.5, help="EI exploration margin xi (default 0.5, tuned)")
-    parser.add_argument("--n-init", type=int, default=1,
-                        help="initial design of GP-UCB and EI (default 1: the paper's single random first trial)")
-    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="crease",
-                        help="contact normals: 'crease' (default: the dataset's 'patch' model, except that a pad "
-                             "pressing on an edge or tip pushes along its own normal), 'patch' (the dataset's: the "
-                             "surface normal where the rays land) or 'pad' (the pad's normal at tangent points "
-                             "too)")
-    parser.add_argument("--grid-2d", type=int, default=61, help="grid points per axis of the 2-D optimum (default 61)")
-    parser.add_argument("--pad-rays", type=int, default=3, help="rays per pad side of the contacts (default 3)")
-    parser.add_argument("--crease-angle", type=float, default=30.0,
-                        help="the crease model's threshold on the touched face's lean, degrees (default 30)")
+    add_config_arguments(parser, BenchConfig, {
+        "objects": Opt(choices=PRIMITIVES), "methods": Opt(choices=sorted(BENCH_METHODS)), "repeats": None,
+        "budget": None, "dims": Opt(choices=("2", "4")), "seed": None, "metric": Opt(choices=METRICS),
+        "uninformed": Opt(choices=UNINFORMED), "warp": Opt(choices=WARPS), "failure_aware": None, "ei_xi": None,
+        "n_init": None, "normal_model": Opt(choices=NORMAL_MODELS), "grid_2d": None, "pad_rays": None,
+        "crease_angle": None,
+    })
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--out", type=Path, default=None, help="folder for the convergence PNGs")
     parser.add_argument("--no-overhead", action="store_true", help="skip the per-iteration overhead measurement")
@@ -85,12 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    cfg = BenchConfig(objects=tuple(args.objects), methods=tuple(args.methods), repeats=args.repeats,
-                      budget=args.budget, dims=tuple(args.dims), seed=args.seed, metric=args.metric,
-                      warp=args.warp, uninformed=args.uninformed, failure_aware=args.failure_aware,
-                      ei_xi=args.ei_xi,
-                      normal_model=args.normal_model, n_init=args.n_init, pad_rays=args.pad_rays,
-                      crease_angle=args.crease_angle, grid_2d=args.grid_2d)
+    cfg = config_from_args(BenchConfig, args)
     t0 = time.perf_counter()
     partial = None if args.json is None else Path(str(args.json) + ".partial")
     if args.resume and partial is None:

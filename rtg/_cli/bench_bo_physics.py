@@ -15,25 +15,26 @@ from __future__ import annotations
 
 import argparse
 
-from rtg._cli._common import add_json_argument, comma_list, emit
+from rtg._cli._common import add_json_argument, emit
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
 from rtg.grasp.types import NORMAL_MODELS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rtg.bo_search.benchmark import PRIMITIVES
+    from rtg.bo_search.physics_check import physics_check
 
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--objects", type=comma_list, default=PRIMITIVES,
-                        help="comma-separated primitives (default all six)")
-    parser.add_argument("--grid", type=int, default=41, help="grid points per axis (default 41)")
-    parser.add_argument("--normal-models", type=comma_list, default=NORMAL_MODELS,
-                        help=f"comma-separated contact-normal models (default {','.join(NORMAL_MODELS)})")
+    add_config_arguments(parser, physics_check, {
+        "objects": Opt(choices=PRIMITIVES, default=PRIMITIVES), "grid": None,
+        "normal_models": Opt(choices=NORMAL_MODELS), "mu": None,
+    })
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.bo_search.physics_check import physics_check
 
-    emit(physics_check(args.objects, grid=args.grid, normal_models=args.normal_models), args.json)
+    emit(physics_check(**kwargs_from_args(physics_check, args)), args.json)
     return 0

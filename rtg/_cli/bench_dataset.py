@@ -24,35 +24,27 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
 from rtg.grasp.types import NORMAL_MODELS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.generate_bench import DatasetBenchConfig
+    from rtg.sim.config import SPLITS
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--split", default="train", choices=("train", "test", "primitives"))
-    parser.add_argument("--objects", type=int, default=8, help="objects (shards) timed (default 8)")
-    parser.add_argument("--poses", type=int, default=2, help="stable poses per object (default 2)")
-    parser.add_argument("--cameras", type=int, default=1, help="cameras per pose (default 1)")
-    parser.add_argument("--grasps-per-image", type=int, default=60)
-    parser.add_argument("--physics-objects", type=int, default=0,
-                        help="objects of a separate physics-label run for the confusion table (default 0 = off)")
-    parser.add_argument("--physics-grasps-per-image", type=int, default=20)
-    parser.add_argument("--repeats", type=int, default=3, help="timed rounds; the best of each counts (default 3)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--normal-model", choices=NORMAL_MODELS, default="patch",
-                        help="contact normals of the metric labels (default patch; see rtg dataset generate)")
+    add_config_arguments(parser, DatasetBenchConfig, {
+        "generate.split": Opt(choices=SPLITS), "generate.num_objects": "--objects",
+        "generate.poses_per_object": "--poses", "generate.cameras_per_pose": "--cameras",
+        "generate.grasps_per_image": None, "physics_objects": None, "physics_grasps_per_image": None,
+        "repeats": None, "generate.seed": None, "generate.normal_model": Opt(choices=NORMAL_MODELS),
+    })
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.grasp_net.generate import GenerateConfig
     from rtg.grasp_net.generate_bench import DatasetBenchConfig, run_dataset_benchmark
 
-    gen = GenerateConfig(split=args.split, num_objects=args.objects, poses_per_object=args.poses,
-                         cameras_per_pose=args.cameras, grasps_per_image=args.grasps_per_image, seed=args.seed,
-                         normal_model=args.normal_model)
-    cfg = DatasetBenchConfig(generate=gen, physics_objects=args.physics_objects,
-                             physics_grasps_per_image=args.physics_grasps_per_image, repeats=args.repeats)
-    emit(run_dataset_benchmark(cfg), args.json)
+    emit(run_dataset_benchmark(config_from_args(DatasetBenchConfig, args)), args.json)
     return 0

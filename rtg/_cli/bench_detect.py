@@ -17,21 +17,21 @@ import argparse
 import json
 
 from rtg._cli._common import add_json_argument, write_json
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
 
 __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.detect.benchmark import DetectBenchConfig
+    from rtg.sim.config import SPLITS
+
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__.split("\n\n", 1)[1]  # the JSON keys
-    parser.add_argument("--scenes", type=int, default=100, help="number of scenes (default 100)")
-    parser.add_argument("--split", default="test", choices=("train", "test", "primitives"), help="object split")
-    parser.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    parser.add_argument("--min-objects", type=int, default=1, help="fewest objects per scene (default 1)")
-    parser.add_argument("--max-objects", type=int, default=6, help="most objects per scene (default 6)")
-    parser.add_argument("--depth-noise", type=float, default=0.0, metavar="M",
-                        help="Gaussian depth noise of the camera, metres (default 0: exact rendered depth)")
-    parser.add_argument("--no-depth-only", action="store_true", help="skip the depth-only (no rgb) variant")
+    add_config_arguments(parser, DetectBenchConfig, {
+        "scenes": None, "split": Opt(choices=SPLITS), "seed": None, "min_objects": None, "max_objects": None,
+        "depth_noise_std": Opt("--depth-noise", metavar="M"), "depth_only": None,
+    })
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json_argument(parser)
 
@@ -39,15 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rtg.detect.benchmark import DetectBenchConfig, run_detect_benchmark
 
-    cfg = DetectBenchConfig(
-        scenes=args.scenes,
-        split=args.split,
-        seed=args.seed,
-        min_objects=args.min_objects,
-        max_objects=args.max_objects,
-        depth_only=not args.no_depth_only,
-        depth_noise_std=args.depth_noise,
-    )
+    cfg = config_from_args(DetectBenchConfig, args)
     report = run_detect_benchmark(cfg, progress=not args.no_progress)
     keys = ("preferred_discovery_rate", "mean_iou", "mean_gt_iou", "overlap_f", "boundary_f", "ms_per_image",
             "ms_per_object", "n_images", "n_objects")

@@ -9,31 +9,29 @@ speedup_fwd_bwd, conv5x5_forward_s, fast_over_conv, torch_over_conv).
 from __future__ import annotations
 
 import argparse
-import json
-import os
-from pathlib import Path
+
+from rtg._cli._common import write_json
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.benchmark import bench_net
+    from rtg.grasp_net.models import ARCHITECTURES
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--json", metavar="PATH", required=True)
-    parser.add_argument("--arch", action="append", default=None, help="repeatable; default gqcnn-2.0 and gqcnn-cpu")
-    parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--infer-batch", type=int, default=256)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", metavar="PATH", required=True, help="write the result as JSON to PATH")
+    add_config_arguments(parser, bench_net, {
+        "archs": Opt("--arch", choices=sorted(ARCHITECTURES), repeat=True), "threads": None, "infer_batch": None,
+        "train_batch": None, "train_steps": None, "repeats": None, "seed": None,
+    })
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.grasp_net.benchmark import bench_net
 
-    res = bench_net(archs=tuple(args.arch or ("gqcnn-2.0", "gqcnn-cpu")), threads=args.threads,
-                    infer_batch=args.infer_batch, repeats=args.repeats)
-    out = Path(args.json)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(res, indent=2))
-    os.replace(tmp, out)
+    res = bench_net(**kwargs_from_args(bench_net, args))
+    write_json(res, args.json)
     print(f"conv limit {res['conv_limit_gflops']:.1f} GFLOP/s ({res['threads']} threads)")
     for name, m in res["models"].items():
         print(f"  {name:<15} {m['grasps_per_s']:>9.0f} grasps/s ({m['inference_ratio']:.2f} of limit)  "

@@ -10,21 +10,20 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
+from rtg._cli._config_args import add_config_arguments, kwargs_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.planning.benchmark import run_plan_benchmark
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--scenes", type=int, default=5)
-    parser.add_argument("--searches", default="ucb,ei,random,cem")
-    parser.add_argument("--budget", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=0)
+    add_config_arguments(parser, run_plan_benchmark, ["scenes", "searches", "budget", "seed"])
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.planning.benchmark import run_plan_benchmark
 
-    emit(run_plan_benchmark(scenes=args.scenes, searches=tuple(args.searches.split(",")), budget=args.budget,
-                            seed=args.seed), args.json)
+    emit(run_plan_benchmark(**kwargs_from_args(run_plan_benchmark, args)), args.json)
     return 0

@@ -10,26 +10,24 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.sim.benchmark import SimBenchConfig
+    from rtg.sim.config import SPLITS
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--scenes", type=int, default=5, help="seeded resets timed (default 5)")
-    parser.add_argument("--frames", type=int, default=10, help="frames rendered per scene (default 10)")
-    parser.add_argument("--steps", type=int, default=480, help="physics steps timed per scene (default 480)")
-    parser.add_argument("--objects", type=int, default=4, help="objects per scene (default 4)")
-    parser.add_argument("--split", default="test", help="object split (default test)")
-    parser.add_argument("--seed", type=int, default=0)
+    add_config_arguments(parser, SimBenchConfig, {
+        "scenes": None, "frames": None, "steps": None, "num_objects": "--objects",
+        "object_split": Opt("--split", choices=SPLITS), "seed": None,
+    })
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.sim.benchmark import SimBenchConfig, run_sim_benchmark
 
-    cfg = SimBenchConfig(
-        scenes=args.scenes, frames=args.frames, steps=args.steps, num_objects=args.objects,
-        object_split=args.split, seed=args.seed,
-    )
-    emit(run_sim_benchmark(cfg), args.json)
+    emit(run_sim_benchmark(config_from_args(SimBenchConfig, args)), args.json)
     return 0

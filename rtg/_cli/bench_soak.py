@@ -11,23 +11,22 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
+from rtg._cli._config_args import add_config_arguments, config_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.pipeline.soak import SoakConfig
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--n", type=int, default=200, help="episodes (default 200)")
-    parser.add_argument("--checkpoints", default="50,200", help="episode counts to record memory at (default 50,200)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--budget", type=int, default=20, help="grasp-search budget (default 20)")
-    parser.add_argument("--objects", type=int, default=3)
+    add_config_arguments(parser, SoakConfig, {
+        "n": None, "checkpoints": None, "seed": None, "budget": None, "num_objects": "--objects",
+    })
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.pipeline.soak import SoakConfig, run_soak
 
-    cps = tuple(int(c) for c in args.checkpoints.split(","))
-    emit(run_soak(SoakConfig(n=args.n, checkpoints=cps, seed=args.seed, budget=args.budget,
-                             num_objects=args.objects)), args.json)
+    emit(run_soak(config_from_args(SoakConfig, args)), args.json)
     return 0

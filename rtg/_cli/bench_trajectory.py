@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
+
 JSON_KEYS = """JSON keys:
   config, reach_config                 the settings used (reach duration, dt, horizon)
   generators.{no_obstacle,obstacle}.{plain_dmp,dmp_ilqr,min_jerk}
@@ -25,32 +27,21 @@ JSON_KEYS = """JSON keys:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.trajectory.benchmark import TrajectoryBenchConfig
+
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = JSON_KEYS
     parser.add_argument("--json", metavar="PATH", help="write the report here")
-    parser.add_argument("--n-reaches", type=int, default=20, help="random reaches per condition (default 20)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=5, help="timed solves per optimiser (median)")
-    parser.add_argument("--horizon", type=int, default=200, help="LQR comparison horizon (default 200)")
-    parser.add_argument("--no-crocoddyl", action="store_true", help="skip Crocoddyl even when importable")
-    parser.add_argument("--plots", metavar="DIR", help="write PNG plots into DIR")
-    parser.add_argument(
-        "--sim-reaches", type=int, default=0, help="closed-loop reaches on the simulated Panda (0: skip)"
-    )
+    add_config_arguments(parser, TrajectoryBenchConfig, {
+        "n_reaches": None, "seed": None, "repeats": None, "lqr_horizon": "--horizon",
+        "use_crocoddyl": "--crocoddyl", "plot_dir": Opt("--plots", metavar="DIR"), "sim_reaches": None,
+    })
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.trajectory.benchmark import TrajectoryBenchConfig, run_benchmark, write_json
 
-    cfg = TrajectoryBenchConfig(
-        n_reaches=args.n_reaches,
-        seed=args.seed,
-        repeats=args.repeats,
-        lqr_horizon=args.horizon,
-        use_crocoddyl=not args.no_crocoddyl,
-        plot_dir=args.plots,
-        sim_reaches=args.sim_reaches,
-    )
+    cfg = config_from_args(TrajectoryBenchConfig, args)
     report = run_benchmark(cfg)
     if args.json:
         write_json(report, args.json)

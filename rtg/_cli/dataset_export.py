@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import argparse
 
+from rtg._cli._config_args import add_config_arguments, kwargs_from_args
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.dexnet_io import export_dexnet
+
     parser.add_argument("h5", help="rtg HDF5 grasp dataset")
     parser.add_argument("--out", required=True, help="folder to write (config.json, tensors/, splits/)")
-    parser.add_argument("--datapoints-per-file", type=int, default=1000)
-    parser.add_argument("--overwrite", action="store_true", help="write into an existing non-empty folder")
+    add_config_arguments(parser, export_dexnet, ["datapoints_per_file", "overwrite", "progress"])
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.grasp_net.dexnet_io import export_dexnet
 
-    n = export_dexnet(args.h5, args.out, datapoints_per_file=args.datapoints_per_file, overwrite=args.overwrite)
+    n = export_dexnet(args.h5, args.out, **kwargs_from_args(export_dexnet, args))
     print(f"exported {n} datapoints to {args.out}")
     return 0

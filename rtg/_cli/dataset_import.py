@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import argparse
 
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.dataset import COMPRESSIONS
+    from rtg.grasp_net.dexnet_io import import_dexnet
+
     parser.add_argument("folder", help="Dex-Net 2.0 tensor folder (config.json, tensors/, splits/) or a flat one")
     parser.add_argument("--out", required=True, help="HDF5 file to write")
-    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    parser.add_argument("--compression", choices=["gzip", "lzf", "none"], default="gzip")
+    add_config_arguments(parser, import_dexnet, {
+        "overwrite": None, "compression": Opt(choices=COMPRESSIONS), "val_fraction": None, "split_seed": None,
+        "progress": None,
+    })
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.grasp_net.dexnet_io import import_dexnet
 
-    compression = None if args.compression == "none" else args.compression
-    n = import_dexnet(args.folder, args.out, overwrite=args.overwrite, compression=compression)
+    n = import_dexnet(args.folder, args.out, **kwargs_from_args(import_dexnet, args))
     print(f"imported {n} datapoints into {args.out}")
     return 0

@@ -7,20 +7,23 @@ JSON keys: accuracy, precision, recall, auc, baseline_accuracy (all-negative), l
 from __future__ import annotations
 
 import argparse
-import json
-import os
 from pathlib import Path
+
+from rtg._cli._common import write_json
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.evaluate import SUBSETS, evaluate_checkpoint
+    from rtg.grasp_net.format import LABEL_FIELDS
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--model", required=True, help="checkpoint file or training run folder")
-    parser.add_argument("--data", required=True, help="HDF5 grasp dataset")
-    parser.add_argument("--split", choices=["val", "train", "all"], default="val", help="part of the split")
-    parser.add_argument("--split-name", default=None, help="stored split (default: the model's training split)")
-    parser.add_argument("--label", dest="label_field", default=None)
-    parser.add_argument("--json", metavar="PATH", required=True)
+    add_config_arguments(parser, evaluate_checkpoint, {
+        "checkpoint": "--model", "data": None, "subset": Opt("--split", choices=SUBSETS), "split": "--split-name",
+        "label_field": Opt("--label", choices=LABEL_FIELDS), "batch_size": None,
+    })
+    parser.add_argument("--json", metavar="PATH", required=True, help="write the metrics as JSON to PATH")
     parser.add_argument("--roc", metavar="PNG", default=None, help="ROC plot (default: next to --json)")
 
 
@@ -28,15 +31,11 @@ def run(args: argparse.Namespace) -> int:
     from rtg.grasp_net.evaluate import evaluate_checkpoint
 
     out = Path(args.json)
-    out.parent.mkdir(parents=True, exist_ok=True)
     roc = Path(args.roc) if args.roc else out.with_name(out.stem + "_roc.png")
-    res = evaluate_checkpoint(args.model, args.data, split=args.split_name, subset=args.split,
-                              label_field=args.label_field, roc_png=roc)
+    res = evaluate_checkpoint(**kwargs_from_args(evaluate_checkpoint, args), roc_png=roc)
     d = res.to_dict()
     d["roc_png"] = str(roc)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(d, indent=2))
-    os.replace(tmp, out)
+    write_json(d, out)
     print(f"accuracy {res.accuracy:.4f} (all-negative {res.baseline_accuracy:.4f}) precision {res.precision:.4f} "
           f"recall {res.recall:.4f} AUC {res.auc:.4f} on {res.n} ({res.split}/{res.subset})")
     return 0

@@ -5,19 +5,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--objects", type=int, default=4, help="objects on the table (default 4)")
-    parser.add_argument("--split", default="test", help="train | test | primitives (default test)")
-    parser.add_argument("--out", default="out/render", help="output folder (default out/render)")
+    from rtg.sim.config import SPLITS, SimConfig
+
+    parser.add_argument("--seed", type=int, default=0, help="scene seed (default: 0)")
+    add_config_arguments(parser, SimConfig, {
+        "num_objects": Opt("--objects", default=4), "object_split": Opt("--split", choices=SPLITS),
+    })
+    parser.add_argument("--out", default="out/render", help="output folder (default: out/render)")
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.sim import SimConfig, World
     from rtg.sim.render import save_observation
 
-    with World(SimConfig(num_objects=args.objects, object_split=args.split)) as world:
+    with World(config_from_args(SimConfig, args)) as world:
         obs = world.reset(seed=args.seed)
     paths = save_observation(obs, Path(args.out))
     for o in obs.objects:

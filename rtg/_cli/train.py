@@ -1,64 +1,44 @@
 """``rtg train --data F.h5 --out RUN``: train a GQ-CNN (SGD + momentum), resumable.
 
-Writes RUN/checkpoint_last.pt (every epoch), RUN/metrics.csv, RUN/training_curves.png and, when done,
-RUN/model_final.pt and RUN/report.json (keys: data, config, normalization, train_rows, val_rows, final,
-history; each history row: epoch, lr, train_/val_ loss, accuracy, precision, recall, auc, baseline_accuracy,
-seconds).
+The defaults are the shipped model's recipe (``data/models/gqcnn-cpu.pt``). Writes RUN/checkpoint_last.pt
+(every epoch), RUN/metrics.csv, RUN/training_curves.png and, when done, RUN/model_final.pt and RUN/report.json
+(keys: data, config, normalization, train_rows, val_rows, final, history; each history row: epoch, lr,
+train_/val_ loss, accuracy, precision, recall, auc, baseline_accuracy, seconds).
 """
 
 from __future__ import annotations
 
 import argparse
 
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.grasp_net.format import LABEL_FIELDS, SPLIT_NAMES
     from rtg.grasp_net.models import ARCHITECTURES
+    from rtg.grasp_net.train import DEVICES, TrainConfig
 
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("--data", required=True, help="HDF5 grasp dataset")
     parser.add_argument("--out", required=True, help="run folder")
-    parser.add_argument("--arch", choices=sorted(ARCHITECTURES), default=None, help="default gqcnn-cpu")
-    parser.add_argument("--epochs", type=int, default=None, help="default 20")
-    parser.add_argument("--batch-size", type=int, default=None, help="default 64")
-    parser.add_argument("--lr", type=float, default=None, help="initial learning rate, default 0.005")
-    parser.add_argument("--lr-decay", type=float, default=None, help="per-epoch decay factor, default 0.95")
-    parser.add_argument("--weight-decay", type=float, default=None, help="L2, default 5e-4")
-    parser.add_argument("--seed", type=int, default=None, help="default 0")
-    parser.add_argument("--device", choices=["auto", "cpu", "cuda"], default=None, help="default auto")
-    parser.add_argument("--split", choices=["object_wise", "image_wise", "pose_wise"], default=None)
-    parser.add_argument("--label", dest="label_field", default=None,
-                        help="robust_ferrari_canny (default), ferrari_canny, force_closure, grasp_success")
-    parser.add_argument("--no-augment", action="store_true", help="turn Dex-Net augmentation off")
-    parser.add_argument("--augment-scale-z", action=argparse.BooleanOptionalAction, default=None,
-                        help="the multiplicative depth noise scales the gripper depth z too (default on; "
-                             "--no-augment-scale-z: Dex-Net's image-only noise)")
-    parser.add_argument("--class-weighting", action="store_true", help="inverse-frequency class weights")
-    parser.add_argument("--num-workers", type=int, default=None)
+    add_config_arguments(parser, TrainConfig, {
+        "arch": Opt(choices=sorted(ARCHITECTURES)),
+        "epochs": None, "batch_size": None, "lr": None, "lr_decay": None, "momentum": None, "weight_decay": None,
+        "seed": None,
+        "device": Opt(choices=DEVICES),
+        "split": Opt(choices=SPLIT_NAMES),
+        "label_field": Opt("--label", choices=LABEL_FIELDS),
+        "augment": None, "augment_scale_z": None, "class_weighting": None, "num_workers": None,
+        "eval_batch_size": None,
+    })
     parser.add_argument("--resume", action="store_true", help="continue RUN from its last checkpoint")
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.grasp_net.train import TrainConfig, replace_config, train_model
+    from rtg.grasp_net.train import TrainConfig, train_model
 
-    cfg = replace_config(
-        TrainConfig(),
-        arch=args.arch,
-        epochs=args.epochs,
-        batch_size=args.batch_size,
-        lr=args.lr,
-        lr_decay=args.lr_decay,
-        weight_decay=args.weight_decay,
-        seed=args.seed,
-        device=args.device,
-        split=args.split,
-        label_field=args.label_field,
-        augment=False if args.no_augment else None,
-        augment_scale_z=args.augment_scale_z,
-        class_weighting=True if args.class_weighting else None,
-        num_workers=args.num_workers,
-    )
-    res = train_model(args.data, args.out, cfg, resume=args.resume)
+    res = train_model(args.data, args.out, config_from_args(TrainConfig, args), resume=args.resume)
     f = res.final
     print(f"{res.final_checkpoint}: val accuracy {f['val_accuracy']:.4f} "
           f"(all-negative {f['val_baseline_accuracy']:.4f}), AUC {f['val_auc']:.4f}")

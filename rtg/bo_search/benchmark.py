@@ -290,29 +290,24 @@ class BenchConfig:
         grid_2d: grid points per axis for the 2-D optimum.
         grid_4d: grid shape (x, y, δ, θ) for the 4-D optimum.
         seed: base seed; run r of every method uses ``np.random.default_rng([seed, r])``.
-        n_init: initial design of the GP methods (default 1: the paper's protocol, "the initial trial is chosen
+        n_init: initial design of the GP methods (1 is the paper's protocol, "the initial trial is chosen
             randomly around the object"; one scrambled-Sobol point).
         mu: friction coefficient.
-        metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice; default) or ``"eps"`` (plain ε).
-        warp: output warping of the GP methods (``"rank"``: Gaussian copula, the tuned default for every
-            object; ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
+        metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice) or ``"eps"`` (plain ε).
+        warp: output warping of the GP methods (``"rank"``: Gaussian copula, tuned for every object;
+            ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
         uninformed: what GP-UCB and EI do while every finite observation is equal (all misses):
-            ``"acquisition"`` (default) or ``"imse"`` (fill the box), see :mod:`rtg.bo_search.search`.
+            ``"acquisition"`` (the plain acquisition) or ``"imse"`` (fill the box), see :mod:`rtg.bo_search.search`.
         failure_aware: EI weighted by the probability of success (constrained EI, a label GP on
-            ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.search.ExpectedImprovement`.
-            Tuned default ``True`` (method-level, every object).
-        ei_xi: EI's exploration margin ξ in the benchmark (standardised, warped units). Tuned default 0.5
-            (the class default 0.01 is kept for the pipeline). Tuning (8–12 seeds, glass/mug/sphere/cylinder,
-            then the full table): ξ ∈ {0, 0.01, 0.1, 0.3, 0.5, 1}, n_init ∈ {1, 3, 6, 8, 10, 12, 16}, length-scale
-            bounds/priors; ``failure_aware`` + ξ = 0.5 + n_init = 3 won. With 20 seeds n_init = 1 was better on
-            the 2-D table (seeds [0, r]) and on held-out seeds [1, r] (EI median trials to 20 / 10 / 5 %, n_init 1
-            vs 3: sphere 5 / 5.5 / 6 vs 7 / 7.5 / 12.5, glass 7 / 7.5 / 8 vs 26.5 / 26.5 / 26.5, cylinder
-            5 / 7.5 / 10.5 vs 7 / 12 / 20, mug 32.5 / 43 / 43 vs 58 / 59.5 / 59.5, cuboid equal), so 1 is the default.
+            ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.search.ExpectedImprovement`;
+            tuned (method-level, every object).
+        ei_xi: EI's exploration margin ξ in the benchmark (standardised, warped units), tuned together with
+            ``failure_aware`` and ``n_init`` (the class default 0.01 is kept for the pipeline).
         method_kwargs: extra keyword arguments per method name (override the tuned defaults).
-        normal_model: contact-normal model of the problems, ``"crease"`` (default), ``"patch"`` (the
-            dataset's) or ``"pad"`` (:mod:`rtg.grasp.contacts`, module docstring).
-        pad_rays: rays per pad side of the problems' contacts (default 3).
-        crease_angle: the ``"crease"`` model's threshold, degrees in (0, 90) (default 30).
+        normal_model: contact-normal model of the problems, ``"crease"``, ``"patch"`` (the dataset's) or
+            ``"pad"`` (:mod:`rtg.grasp.contacts`, module docstring).
+        pad_rays: rays per pad side of the problems' contacts.
+        crease_angle: the ``"crease"`` model's threshold on the touched face's lean, degrees in (0, 90).
     """
 
     objects: tuple[str, ...] = PRIMITIVES

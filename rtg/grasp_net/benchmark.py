@@ -49,7 +49,7 @@ def bench_net(
     """Measure; see the module docstring for the keys.
 
     Args:
-        archs: registered architecture names.
+        archs: registered architecture names (:data:`rtg.grasp_net.models.ARCHITECTURES`).
         threads: ``torch.set_num_threads`` for the run (restored afterwards).
         infer_batch: grasps per inference call.
         train_batch: samples per SGD step.

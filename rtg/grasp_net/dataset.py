@@ -30,7 +30,10 @@ from rtg.grasp_net.format import (
 )
 from rtg.grasp_net.splits import compute_splits
 
-__all__ = ["GraspDatasetWriter", "GraspDatasetReader", "labels_from_values"]
+__all__ = ["GraspDatasetWriter", "GraspDatasetReader", "labels_from_values", "COMPRESSIONS"]
+
+COMPRESSIONS = ("gzip", "lzf", None)
+"""HDF5 compressions :class:`GraspDatasetWriter` accepts (``None``: uncompressed)."""
 
 _ATTR_KEYS = ("format_version", "metric_thresh", "camera_intrinsics", "gripper_width", "generator_config", "seed")
 
@@ -99,7 +102,7 @@ class GraspDatasetWriter:
             raise ConfigError(f"camera_intrinsics: expected shape (3, 3), found {K.shape}")
         if not (np.isfinite(gripper_width) and gripper_width > 0):
             raise ConfigError(f"gripper_width: expected a positive number of metres, found {gripper_width!r}")
-        if compression not in ("gzip", "lzf", None):
+        if compression not in COMPRESSIONS:
             raise ConfigError(f"compression: expected 'gzip', 'lzf' or None, found {compression!r}")
         if chunk_rows < 1:
             raise ConfigError(f"chunk_rows: expected >= 1, found {chunk_rows}")

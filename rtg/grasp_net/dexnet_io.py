@@ -80,7 +80,8 @@ def import_dexnet(
         folder: the tensor folder.
         out: the ``.h5`` to write.
         overwrite: replace ``out`` if it exists.
-        compression: HDF5 compression.
+        compression: HDF5 compression of the datasets, one of
+            :data:`rtg.grasp_net.dataset.COMPRESSIONS` (``None``: uncompressed).
         val_fraction, split_seed: for the computed splits when the folder has none.
         progress: show a tqdm bar.
 

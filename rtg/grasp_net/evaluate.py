@@ -16,7 +16,10 @@ from rtg.grasp_net.quality import QualityModel
 from rtg.grasp_net.torch_dataset import GraspDataset
 from rtg.grasp_net.train import predict_dataset
 
-__all__ = ["EvalResult", "evaluate_checkpoint", "plot_roc"]
+__all__ = ["EvalResult", "evaluate_checkpoint", "plot_roc", "SUBSETS"]
+
+SUBSETS = ("val", "train", "all")
+"""Parts of a split :func:`evaluate_checkpoint` scores (``"all"``: every row)."""
 
 
 @dataclass(frozen=True)
@@ -92,8 +95,8 @@ def evaluate_checkpoint(
         batch_size: grasps per forward pass.
         roc_png: where to write the ROC plot (optional).
     """
-    if subset not in ("train", "val", "all"):
-        raise ConfigError(f"subset: expected 'train', 'val' or 'all', found {subset!r}")
+    if subset not in SUBSETS:
+        raise ConfigError(f"subset: expected one of {SUBSETS}, found {subset!r}")
     qm = QualityModel.load(checkpoint, batch_size=batch_size)
     tc = qm.info.get("train_config", {})
     split = split or tc.get("split", "object_wise")

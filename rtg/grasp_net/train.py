@@ -13,7 +13,6 @@ uninterrupted one and ends with identical weights.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import math
 import os
@@ -37,14 +36,19 @@ from rtg.grasp_net.metrics import binary_metrics
 from rtg.grasp_net.models import ARCHITECTURES, GQCNN, build_model, config_to_dict
 from rtg.grasp_net.torch_dataset import ChunkShuffleSampler, GraspDataset, collate_batch
 
-__all__ = ["TrainConfig", "TrainResult", "train_model", "resolve_device", "predict_dataset", "Normalization"]
+__all__ = ["TrainConfig", "TrainResult", "train_model", "resolve_device", "predict_dataset", "Normalization",
+           "DEVICES"]
+
+DEVICES = ("auto", "cpu", "cuda")
+"""Values of :attr:`TrainConfig.device`."""
 
 _METRIC_KEYS = ("loss", "accuracy", "precision", "recall", "auc", "baseline_accuracy")
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """How to train (defaults: the seed slides / Dex-Net 2.0 gqcnn config).
+    """How to train; the defaults are the recipe of the shipped model (``data/models/gqcnn-cpu.pt``, whose
+    ``train_config`` holds it; ``rtg train`` with its defaults reproduces it).
 
     Attributes:
         arch: a name in :data:`rtg.grasp_net.models.ARCHITECTURES`.
@@ -73,7 +77,7 @@ class TrainConfig:
     epochs: int = 20
     batch_size: int = 64
     lr: float = 0.005
-    lr_decay: float = 0.95
+    lr_decay: float = 0.85
     momentum: float = 0.9
     weight_decay: float = 5e-4
     seed: int = 0
@@ -103,7 +107,7 @@ class TrainConfig:
             raise bad("momentum", "a number in [0, 1)")
         if not (math.isfinite(self.weight_decay) and self.weight_decay >= 0):
             raise bad("weight_decay", "a number >= 0")
-        if self.device not in ("auto", "cpu", "cuda"):
+        if self.device not in DEVICES:
             raise bad("device", "'auto', 'cpu' or 'cuda'")
         if self.label_field not in LABEL_FIELDS:
             raise bad("label_field", "one of " + ", ".join(LABEL_FIELDS))
@@ -425,7 +429,3 @@ def train_model(
     (run_dir / "report.json").write_text(json.dumps(report, indent=2))
     return TrainResult(run_dir, final_path, history, history[-1] if history else {})
 
-
-def replace_config(config: TrainConfig, **changes: Any) -> TrainConfig:
-    """``dataclasses.replace`` that skips ``None`` values (for CLI overrides)."""
-    return dataclasses.replace(config, **{k: v for k, v in changes.items() if v is not None})

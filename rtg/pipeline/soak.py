@@ -20,9 +20,16 @@ __all__ = ["SoakConfig", "run_soak"]
 
 @dataclass(frozen=True)
 class SoakConfig:
-    """Attributes:
-    n: episodes. checkpoints: episode counts at which memory is recorded. seed: first episode seed.
-    num_objects: objects per scene. budget: grasp-search budget. search: grasp search.
+    """Settings of :func:`run_soak`.
+
+    Attributes:
+        n: episodes.
+        checkpoints: episode counts at which memory is recorded (each in [1, n]).
+        seed: first episode seed; episode i uses ``seed + i``.
+        num_objects: objects per scene.
+        budget: grasp-search budget (quality evaluations per episode).
+        search: grasp search method.
+        object_split: object split of the scenes.
     """
 
     n: int = 200

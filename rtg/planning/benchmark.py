@@ -37,7 +37,14 @@ def _write_scene(seed: int, folder: Path) -> tuple[Path, Path, Path]:
 def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei", "random", "cem"),
                        budget: int = 50, seed: int = 0) -> dict[str, Any]:
     """Median ``timings`` per search over ``scenes`` scenes; keys ``searches`` ({search: {stage: s}}),
-    ``model_load_seconds``, ``grasps_found`` per search, ``config``."""
+    ``model_load_seconds``, ``grasps_found`` per search, ``config``.
+
+    Args:
+        scenes: 640×480 World scenes planned on (3 test objects each); scene i uses seed ``seed + i``.
+        searches: grasp search methods timed, each on every scene.
+        budget: grasps tried per search.
+        seed: seed of the first scene.
+    """
     t0 = time.perf_counter()
     from rtg.grasp_net import QualityModel
 

@@ -27,7 +27,8 @@ class SimBenchConfig:
         scenes: number of seeded resets timed.
         frames: frames rendered per scene.
         steps: physics steps timed per scene.
-        num_objects, object_split: the scene.
+        num_objects: objects per scene.
+        object_split: object split of the scenes (``"train"``, ``"test"``, ``"primitives"``).
         seed: first seed; scene i uses ``seed + i``.
     """
 

@@ -44,7 +44,7 @@ class TrajectoryBenchConfig:
         n_reaches: random reaches per condition (with / without obstacle).
         seed: seed of the reaches.
         repeats: timed solves per optimiser on the LQR problem (median reported).
-        lqr_horizon: horizon of the LQR comparison (200 in the issue).
+        lqr_horizon: horizon of the LQR comparison, steps.
         use_crocoddyl: compare with Crocoddyl when importable.
         plot_dir: where to write PNG plots (None: no plots).
         sim_reaches: closed-loop reaches on the simulated Panda (0: skip; needs rtg.sim).

@@ -1,7 +1,9 @@
-"""The rtg command: help, unknown commands, not-built subcommands, and a tiny real run."""
+"""The rtg command: help, unknown commands, every registered module, defaults in --help, and a tiny real run."""
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import json
 import subprocess
 import sys
@@ -28,14 +30,48 @@ def test_group_without_subcommand_lists_choices(capsys):
     assert "sim" in capsys.readouterr().err
 
 
-def test_every_registered_module_has_the_hooks():
-    import importlib
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c.words))
+def test_every_registered_module_imports_and_has_the_hooks(command):
+    """A typo in the command table fails here: every module exists, imports and declares its options."""
+    mod = importlib.import_module(f"rtg._cli.{command.module}")  # ModuleNotFoundError on a missing module
+    assert callable(mod.add_arguments) and callable(mod.run), command.module
+    parser = argparse.ArgumentParser(prog=f"rtg {' '.join(command.words)}")
+    mod.add_arguments(parser)  # also catches two options with the same flag
 
-    for c in COMMANDS:
-        if importlib.util.find_spec(f"rtg._cli.{c.module}") is None:
-            continue  # reported as "not built yet" by the dispatcher
-        mod = importlib.import_module(f"rtg._cli.{c.module}")
-        assert callable(mod.add_arguments) and callable(mod.run), c.module
+
+# rtg episodes and demo do not show every default yet (their configs are being rewritten)
+_HAND_WRITTEN = {("episodes",), ("demo",)}
+
+
+@pytest.mark.parametrize("command", [
+    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="defaults not yet from the config"))
+    if c.words in _HAND_WRITTEN else c for c in COMMANDS], ids=lambda c: " ".join(c.words))
+def test_every_option_shows_its_default(command):
+    mod = importlib.import_module(f"rtg._cli.{command.module}")
+    parser = argparse.ArgumentParser(prog=f"rtg {' '.join(command.words)}")
+    mod.add_arguments(parser)
+    for action in parser._actions:
+        shown = action.default not in (None, False, argparse.SUPPRESS) and not action.required
+        if shown and action.option_strings:
+            assert action.help and "default" in action.help, (command.words, action.option_strings)
+
+
+def test_help_shows_the_config_defaults(capsys):
+    """``--help`` takes each default from the config: ``rtg train``'s are TrainConfig's."""
+    from rtg.grasp_net.train import TrainConfig
+
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    cfg = TrainConfig()
+    assert f"(default: {cfg.lr_decay})" in out and f"(default: {cfg.epochs})" in out
+    assert f"(default: {cfg.arch})" in out and "(default: --augment)" in out
+
+
+def test_a_bad_config_value_is_a_one_line_error(capsys):
+    assert main(["bench", "sim", "--scenes", "0"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "SimBenchConfig.scenes" in err and len(err.splitlines()) == 1
 
 
 @pytest.mark.parametrize("argv", [["--version"], ["render", "--help"]])

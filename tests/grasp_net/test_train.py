@@ -18,7 +18,9 @@ from rtg.grasp_net.checkpoint import load_checkpoint
 from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.metrics import binary_metrics, roc_auc, roc_curve
 from rtg.grasp_net.models import build_model
+from rtg.grasp_net.quality import SHIPPED_CHECKPOINT
 from rtg.grasp_net.train import TrainConfig, compute_normalization, train_model
+from rtg.paths import data_path
 from tests.grasp_net._synth import make_dataset
 
 
@@ -133,7 +135,7 @@ def test_resume_gives_identical_weights(tmp_path: Path, monkeypatch) -> None:
     assert {"train_loss", "val_accuracy", "val_precision", "val_recall", "val_auc", "val_baseline_accuracy"} <= set(
         rows[0]
     )
-    assert float(rows[1]["lr"]) == pytest.approx(0.005 * 0.95)
+    assert float(rows[1]["lr"]) == pytest.approx(cfg.lr * cfg.lr_decay)
     assert (tmp_path / "a" / "training_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(TrainingError, match="already"):
         train_model(data, tmp_path / "a", cfg, progress=False)
@@ -158,3 +160,14 @@ def test_config_validation() -> None:
                       ({"label_field": "x"}, "label_field")]:
         with pytest.raises(ConfigError, match=f"TrainConfig.{field}"):
             TrainConfig(**kw)
+
+
+def test_defaults_are_the_shipped_recipe() -> None:
+    """``TrainConfig()`` (and so ``rtg train`` with its defaults) is the recipe stored in the shipped checkpoint."""
+    from dataclasses import asdict
+
+    stored = load_checkpoint(data_path(*SHIPPED_CHECKPOINT))["train_config"]
+    defaults = asdict(TrainConfig())
+    assert stored.keys() == defaults.keys()
+    for name, value in defaults.items():
+        assert stored[name] == value, name
