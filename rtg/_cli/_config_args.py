@@ -396,7 +396,10 @@ def add_config_arguments(
             opts = {n: Opt(flag=f"--{head}-{n}".replace("_", "-")) for n in sub}
             add_config_arguments(parser, sub_type, opts, _base=(root, f"{prefix}{head}.", default))
         else:
-            _add_one(parser, root, prefix + head, fld, default, _as_opt(spec))
+            try:
+                _add_one(parser, root, prefix + head, fld, default, _as_opt(spec))
+            except TypeError as exc:
+                raise TypeError(f"{target.__qualname__}.{head}: {exc}") from exc
 
 
 def _given(target: Any, args: argparse.Namespace) -> dict[str, Any]:
