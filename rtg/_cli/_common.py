@@ -7,12 +7,7 @@ from typing import Any
 
 from rtg.jsonio import dumps, write_json
 
-__all__ = ["add_json_argument", "comma_list", "emit", "write_json"]
-
-
-def comma_list(text: str) -> tuple[str, ...]:
-    """An argparse ``type``: ``"a, b,,c"`` -> ``("a", "b", "c")``."""
-    return tuple(x.strip() for x in text.split(",") if x.strip())
+__all__ = ["add_json_argument", "emit", "write_json"]
 
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:

@@ -35,6 +35,10 @@ The option's type follows the field's annotation:
 defaults; keyword overrides win), so the config's ``__post_init__`` validates and a bad value raises
 :class:`rtg.errors.ConfigError`, which the ``rtg`` dispatcher prints as one line (exit status 1).
 
+The parsed values are stored under private names (``<module>.<Class>:<field path>``, so two configs with a
+``seed`` each stay apart); read them through :func:`config_from_args` / :func:`kwargs_from_args`, not as
+``args.<field>``. Options that are no config's field (``--json``, ``--out``) are added with ``add_argument``.
+
 A library function whose keyword parameters play the role of a config (``export_dexnet(...,
 datapoints_per_file=...)``) works the same way: its signature gives the fields, its ``Args:`` section the help,
 and :func:`kwargs_from_args` the keyword arguments to call it with.
