@@ -10,24 +10,27 @@ from __future__ import annotations
 
 import argparse
 
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
 from rtg.jsonio import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.bench.net import bench_net
+    from rtg.grasp_net.models import ARCHITECTURES
+
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("--json", metavar="PATH", required=True)
-    parser.add_argument("--arch", action="append", default=None, help="repeatable; default gqcnn-2.0 and gqcnn-cpu")
-    parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--infer-batch", type=int, default=256)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", metavar="PATH", required=True, help="write the result as JSON to PATH")
+    add_config_arguments(parser, bench_net, {
+        "archs": Opt("--arch", choices=sorted(ARCHITECTURES), repeat=True), "threads": None, "infer_batch": None,
+        "train_batch": None, "train_steps": None, "repeats": None, "seed": None,
+    })
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.bench.net import bench_net
 
-    res = bench_net(archs=tuple(args.arch or ("gqcnn-2.0", "gqcnn-cpu")), threads=args.threads,
-                    infer_batch=args.infer_batch, repeats=args.repeats)
+    res = bench_net(**kwargs_from_args(bench_net, args))
     write_json(res, args.json)
     print(f"conv limit {res['conv_limit_gflops']:.1f} GFLOP/s ({res['threads']} threads)")
     for name, m in res["models"].items():
