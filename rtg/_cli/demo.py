@@ -6,28 +6,29 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--split", default="test", help="object split (default test)")
-    parser.add_argument("--objects", type=int, default=3, help="objects on the table (default 3)")
-    parser.add_argument("--query", default="color", help="color | color=<name> | largest | smallest | nearest")
-    parser.add_argument("--search", default="ucb", help="ucb | ei | random | cem (default ucb)")
-    parser.add_argument("--model", default=None, help="GQ-CNN checkpoint (default: the shipped one)")
-    parser.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    from rtg.bo_search.grasp_search import SEARCH_METHODS
+    from rtg.pipeline import EpisodeConfig
+    from rtg.sim.config import SPLITS
+
+    add_config_arguments(parser, EpisodeConfig, {
+        "seed": None, "sim.object_split": Opt("--split", choices=SPLITS), "sim.num_objects": "--objects",
+        "query": None, "planner.search": Opt("--search", choices=SEARCH_METHODS),
+        "planner.model": Opt("--model", metavar="CKPT"),
+    })
+    parser.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
     parser.add_argument("--no-video", action="store_true", help="skip the video (faster)")
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.jsonio import write_json
     from rtg.pipeline import EpisodeConfig, run_episode
-    from rtg.planning import PlannerConfig
-    from rtg.sim import SimConfig
 
     out = Path(args.out)
-    cfg = EpisodeConfig(seed=args.seed, query=args.query, video_dir=None if args.no_video else str(out),
-                        sim=SimConfig(num_objects=args.objects, object_split=args.split),
-                        planner=PlannerConfig(search=args.search, model=args.model))
+    cfg = config_from_args(EpisodeConfig, args, video_dir=None if args.no_video else str(out))
     r = run_episode(cfg)
     rec = r.to_dict()
     write_json(rec, out / "report.json")

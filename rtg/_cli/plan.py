@@ -28,6 +28,7 @@ import sys
 from pathlib import Path
 
 from rtg._cli._common import add_json_argument, write_json
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args, kwargs_from_args
 from rtg.bo_search.grasp_search import SEARCH_METHODS
 from rtg.errors import ConfigError
 from rtg.jsonio import dumps
@@ -35,32 +36,34 @@ from rtg.jsonio import dumps
 __all__ = ["add_arguments", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rtg.planning import PlannerConfig, load_inputs
+    from rtg.planning.planner import VIEWS
+
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__.split("\n\n", 1)[1]
     parser.add_argument("--depth", required=True, metavar="D", help="depth image: .npy (metres) or 16-bit PNG")
-    parser.add_argument("--depth-scale", type=float, default=0.001, metavar="S",
-                        help="metres per unit of an integer depth image (default 0.001: millimetres)")
+    add_config_arguments(parser, load_inputs, {"depth_scale": Opt(metavar="S")})
     parser.add_argument("--color", default=None, metavar="C", help="colour image registered to the depth image")
     parser.add_argument("--intrinsics", required=True, metavar="K",
                         help='intrinsics: K.json (3x3 or {"K": ...}), K.intr (autolab) or "fx,fy,cx,cy"')
     parser.add_argument("--query", default="largest", metavar="Q",
-                        help="which object: largest (default) | smallest | nearest | color=NAME[,smallest...]")
-    parser.add_argument("--search", default="ucb", choices=SEARCH_METHODS,
-                        help="grasp search method (default ucb)")
-    parser.add_argument("--budget", type=int, default=50, metavar="N", help="grasps tried (default 50)")
-    parser.add_argument("--model", default=None, metavar="CKPT",
-                        help="GQ-CNN checkpoint or training run folder (default: the shipped data/models/gqcnn-cpu.pt)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of discovery and search (default 0)")
+                        help="which object: largest | smallest | nearest | color=NAME[,smallest...] "
+                             "(default: largest)")
+    add_config_arguments(parser, PlannerConfig, {
+        "search": Opt(choices=SEARCH_METHODS), "budget": Opt(metavar="N"), "model": Opt(metavar="CKPT"),
+        "view": Opt(choices=VIEWS), "max_camera_tilt_deg": Opt(metavar="DEG"),
+    })
+    parser.add_argument("--seed", type=int, default=0, help="seed of discovery and search (default: 0)")
     parser.add_argument("--threads", type=int, default=1, metavar="T",
-                        help="torch CPU threads (default 1: the search scores a few grasps at a time, which one "
-                             "thread does fastest on a shared machine)")
+                        help="torch CPU threads: the search scores a few grasps at a time, which one thread does "
+                             "fastest on a shared machine (default: 1)")
     parser.add_argument("--out", default=None, metavar="DIR", help="write plan.png and plan.json into DIR")
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from rtg.detect.query import Query
-    from rtg.planning import plan_files
+    from rtg.planning import PlannerConfig, load_inputs, plan_files
 
     query = Query.parse(args.query, name="--query")
     if args.seed < 0:
@@ -70,9 +73,8 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     torch.set_num_threads(args.threads)
-    result, images = plan_files(args.depth, args.intrinsics, args.color, depth_scale=args.depth_scale,
-                                query=query, search=args.search, budget=args.budget, model=args.model,
-                                rng=args.seed)
+    result, images = plan_files(args.depth, args.intrinsics, args.color, **kwargs_from_args(load_inputs, args),
+                                query=query, config=config_from_args(PlannerConfig, args), rng=args.seed)
     doc = result.to_dict()
     print(dumps(doc))
     if args.json:

@@ -154,6 +154,15 @@ def run_episodes(
     ``quality_evaluations_mean``, ``seconds_per_episode``, ``episodes``, ``by_search``, ``config``).
 
     The top-level ``counts``/``rates``/``wilson95`` are those of the first search in ``cfg.searches``.
+
+    Args:
+        cfg: the batch.
+        out: folder for ``episodes.jsonl`` (appended as episodes finish), ``report.json`` and ``report.md``;
+            None: nothing is written.
+        workers: episodes run at a time, each in its own process (1: in this process).
+        backend: ``"process"`` (this machine) or ``"ray"`` (a Ray cluster, ``rtg[cluster]``).
+        resume: skip the episodes already recorded in ``out``.
+        progress: show a progress bar.
     """
     from tqdm import tqdm
 

@@ -87,6 +87,12 @@ def load_inputs(depth_path: str | os.PathLike[str], intrinsics: str | os.PathLik
                 color_path: str | os.PathLike[str] | None = None, *, depth_scale: float = 0.001) -> LoadedImages:
     """Read the depth image, optional colour image and intrinsics, and check them against each other.
 
+    Args:
+        depth_path: ``.npy`` metres or 16-bit PNG (units of ``depth_scale``).
+        intrinsics: JSON / ``.intr`` file or ``"fx,fy,cx,cy"``.
+        color_path: colour image or None.
+        depth_scale: metres per unit of an integer depth image (0.001: millimetres).
+
     Raises:
         InputError: unreadable files, sizes that do not match, intrinsics of another image size.
     """

@@ -39,7 +39,7 @@ def test_every_registered_module_imports_and_has_the_hooks(command):
 
 
 # rtg episodes and demo do not show every default yet (their configs are being rewritten)
-_HAND_WRITTEN = {("episodes",), ("demo",)}
+_HAND_WRITTEN: set[tuple[str, ...]] = set()
 
 
 @pytest.mark.parametrize("command", [
