@@ -45,7 +45,7 @@ from rtg.bench.bo import (
     run_benchmark,
     save_json,
 )
-from rtg.bo_search.search import UNINFORMED, WARPS
+from rtg.bo_search.gp_search import UNINFORMED, WARPS
 from rtg.errors import ConfigError
 from rtg.grasp.types import NORMAL_MODELS
 

@@ -60,15 +60,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from rtg.bench.bo_peers import PEERS
+from rtg.bo_search.gp_search import GPUCB, UNINFORMED, WARPS, ExpectedImprovement
 from rtg.bo_search.grasp_search import METHODS
-from rtg.bo_search.search import (
-    GPUCB,
-    UNINFORMED,
-    WARPS,
-    ExpectedImprovement,
-    Search,
-    _single_thread_blas,
-)
+from rtg.bo_search.search import Search, _single_thread_blas
 from rtg.errors import ConfigError, SearchError
 from rtg.jsonio import dumps, write_json
 
@@ -287,11 +281,11 @@ class BenchConfig:
         mu: friction coefficient.
         metric: ``"signed"`` (signed Ferrari–Canny, the seed paper's choice) or ``"eps"`` (plain ε).
         warp: output warping of the GP methods (``"rank"``: Gaussian copula, tuned for every object;
-            ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.search.warp_outputs`.
+            ``"none"``: the plain standardised GP), see :func:`rtg.bo_search.gp_search.warp_outputs`.
         uninformed: what GP-UCB and EI do while every finite observation is equal (all misses):
-            ``"acquisition"`` (the plain acquisition) or ``"imse"`` (fill the box), see :mod:`rtg.bo_search.search`.
+            ``"acquisition"`` (the plain acquisition) or ``"imse"`` (fill the box), see :mod:`rtg.bo_search.gp_search`.
         failure_aware: EI weighted by the probability of success (constrained EI, a label GP on
-            ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.search.ExpectedImprovement`;
+            ``y <= problem.floor``: misses and collisions), see :class:`~rtg.bo_search.gp_search.ExpectedImprovement`;
             tuned (method-level, every object).
         ei_xi: EI's exploration margin ξ in the benchmark (standardised, warped units), tuned together with
             ``failure_aware`` and ``n_init`` (the class default 0.01 is kept for the pipeline).

@@ -8,24 +8,13 @@ Usage: ``GPUCB(bounds, budget=50).maximize(objective, rng=...)`` with a batched 
 from __future__ import annotations
 
 from rtg.bo_search.acquisition import beta_from_slides, expected_improvement, srinivas_beta, ucb
+from rtg.bo_search.baselines import CEM, RandomSearch, fit_gmm
 from rtg.bo_search.functions import BRANIN, HARTMANN3, TestFunction, hartmann3, neg_branin
 from rtg.bo_search.gp import GaussianProcess, GPConfig, as_bounds
+from rtg.bo_search.gp_search import GPUCB, UNINFORMED, WARPS, ExpectedImprovement, imse_points, warp_outputs
 from rtg.bo_search.grasp_search import METHODS, SEARCH_METHODS, GraspPlan, GraspSearchConfig, grasp_bounds, plan_grasp
 from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
-from rtg.bo_search.search import (
-    CEM,
-    GPUCB,
-    UNINFORMED,
-    WARPS,
-    ExpectedImprovement,
-    RandomSearch,
-    Search,
-    SearchResult,
-    fit_gmm,
-    imse_points,
-    initial_design,
-    warp_outputs,
-)
+from rtg.bo_search.search import Search, SearchResult, initial_design
 
 __all__ = [
     "SEARCH_METHODS",

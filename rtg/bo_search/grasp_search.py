@@ -25,8 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rtg.bo_search.baselines import CEM, RandomSearch
+from rtg.bo_search.gp_search import GPUCB, ExpectedImprovement
 from rtg.bo_search.optimize import InnerConfig
-from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, SearchResult
+from rtg.bo_search.search import Search, SearchResult
 from rtg.errors import ConfigError, InputError, SearchError
 
 __all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS", "SEARCH_METHODS"]

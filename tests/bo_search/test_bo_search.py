@@ -195,7 +195,7 @@ def test_failure_aware_ei_is_ei_times_success_probability() -> None:
     ok, bad = s.success_probability(U[lab > 0]), s.success_probability(U[lab < 0])
     assert ok.min() > 0.5 > bad.max(), (ok.min(), bad.max())
     # the acquisition is plain EI times P(success)
-    from rtg.bo_search.search import warp_outputs
+    from rtg.bo_search.gp_search import warp_outputs
 
     gp = s._gp.fit(U, warp_outputs(y, "rank"), optimize=False)
     yt = (warp_outputs(y, "rank") - gp.y_mean_) / gp.y_std_
