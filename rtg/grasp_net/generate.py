@@ -22,16 +22,17 @@ a grasp whose open gripper intersects the table or the object (:func:`rtg.grasp.
 cannot be executed and gets 0 for every label; otherwise ``ferrari_canny`` / ``force_closure`` at the
 nominal pose and μ = ``mu_mean``, and ``robust_ferrari_canny`` = mean ε over ``robust_samples``
 perturbations, exactly as :func:`rtg.grasp.quality.evaluate_grasp` (same distributions, same order of
-random draws — :func:`label_grasps` equals it grasp by grasp) but with the ray casts of all grasps of an
-image in one batch.
+random draws — :func:`~rtg.grasp_net.labels.label_grasps` equals it grasp by grasp) but with the ray casts
+of all grasps of an image in one batch.
 
 Speed (``rtg bench dataset``; figures in BENCHMARKS.md, "Dataset generation"): the world's own
 episode camera is shrunk to 8×8 so that ``World.reset`` does not render 640×480; each dataset image renders
-only the window around the object's projected AABB (:func:`render_window`, an off-axis frustum whose pixels
-equal the full render's to ~1e-6 m), ~15× fewer pixels than the full image; grasp poses are computed
-vectorised (:func:`grasp_poses`); colliding grasps skip the metric; the robust metric uses 8 samples,
-2×2 rays per finger pad and one ``rayTestBatch`` for all grasps of an image. The wrench metrics (Qhull) then
-take the largest share of the time (``rtg bench dataset``'s ``seconds_per_grasp_by_stage``).
+only the window around the object's projected AABB (:func:`~rtg.grasp_net.views.render_window`, an off-axis
+frustum whose pixels equal the full render's to ~1e-6 m), ~15× fewer pixels than the full image; grasp poses
+are computed vectorised (:func:`~rtg.grasp_net.labels.grasp_poses`); colliding grasps skip the metric; the
+robust metric uses 8 samples, 2×2 rays per finger pad and one ``rayTestBatch`` for all grasps of an image. The
+wrench metrics (Qhull) then take the largest share of the time (``rtg bench dataset``'s
+``seconds_per_grasp_by_stage``).
 
 Determinism: shard k draws everything from ``np.random.SeedSequence([seed, k])`` and builds its own
 PyBullet world, so the arrays depend only on the config, never on the number of workers or on the order in
@@ -57,6 +58,8 @@ import numpy as np
 from rtg.errors import ConfigError, SimulationError
 from rtg.grasp.types import NORMAL_MODELS, PANDA_MAX_WIDTH
 from rtg.grasp.wrench import WrenchModel
+from rtg.grasp_net.labels import grasp_poses, label_grasps, sample_random_grasps
+from rtg.grasp_net.views import add_depth_noise, dataset_camera, object_window, render_window
 
 __all__ = [
     "GenerateConfig",
@@ -66,13 +69,6 @@ __all__ = [
     "shard_specs",
     "generate_shard",
     "generate_dataset",
-    "label_grasps",
-    "grasp_poses",
-    "sample_random_grasps",
-    "dataset_camera",
-    "object_window",
-    "render_window",
-    "add_depth_noise",
     "TIMING_KEYS",
 ]
 
@@ -272,214 +268,6 @@ def _split_objects(config: GenerateConfig) -> list[str]:
 def shard_specs(config: GenerateConfig, *, keep_images: bool = False) -> list[ShardSpec]:
     """The shard jobs of a config, one per object, in shard order."""
     return [ShardSpec(config, k, name, keep_images) for k, name in enumerate(_split_objects(config))]
-
-
-# --------------------------------------------------------------------------------------------- cameras
-def dataset_camera(config: GenerateConfig, rng: np.random.Generator, aabb_min: np.ndarray, aabb_max: np.ndarray,
-                   table_height: float):
-    """A random Dex-Net-like camera looking at an object.
-
-    Args:
-        config: distance, tilt and offset ranges.
-        rng: random source.
-        aabb_min, aabb_max: (3,) the object's world AABB, metres.
-        table_height: world z of the table top, metres.
-
-    Returns:
-        :class:`rtg.sim.camera.Camera`.
-    """
-    from rtg.sim.camera import Camera
-    from rtg.sim.config import CameraConfig
-
-    dist = float(rng.uniform(*config.camera_distance))
-    tilt = float(rng.uniform(*config.camera_tilt_deg))
-    az = float(rng.uniform(-180.0, 180.0))
-    off = rng.uniform(-config.target_offset, config.target_offset, size=2)
-    c = 0.5 * (np.asarray(aabb_min, dtype=float) + np.asarray(aabb_max, dtype=float))
-    target = (float(c[0] + off[0]), float(c[1] + off[1]), float(table_height))
-    return Camera(
-        CameraConfig(
-            width=config.image_width, height=config.image_height, fy=config.fy, distance=dist, tilt_deg=tilt,
-            azimuth_deg=az, target=target,
-        )
-    )
-
-
-#: Pixels around the object's projected AABB that a window render keeps: every sample of a 96×96 crop rotated
-#: by any angle around a pixel of the object (⌈47.5·√2⌉ + 2 = 70) plus a margin.
-WINDOW_MARGIN_PX = 72
-
-
-def object_window(camera, aabb_min: np.ndarray, aabb_max: np.ndarray, margin: int = WINDOW_MARGIN_PX
-                  ) -> tuple[int, int, int, int]:
-    """The image window ``(u0, v0, w, h)`` (pixels) holding an object's projected AABB plus ``margin``.
-
-    Args:
-        camera: :class:`rtg.sim.camera.Camera`.
-        aabb_min, aabb_max: (3,) world AABB of the object, metres.
-        margin: pixels added on every side (clipped to the image).
-
-    Returns:
-        Column and row of the window's top-left pixel, its width and height; the whole image when an AABB
-        corner is behind the camera.
-    """
-    cfg = camera.config
-    W, H = cfg.width, cfg.height
-    lo, hi = np.asarray(aabb_min, dtype=float), np.asarray(aabb_max, dtype=float)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    T_cam_world = np.linalg.inv(camera.T_world_cam)
-    pc = corners @ T_cam_world[:3, :3].T + T_cam_world[:3, 3]
-    if np.any(pc[:, 2] <= cfg.near):
-        return 0, 0, W, H
-    uv = (pc @ camera.K.T)[:, :2] / pc[:, 2:3]
-    u0 = int(np.clip(np.floor(uv[:, 0].min()) - margin, 0, W - 1))
-    v0 = int(np.clip(np.floor(uv[:, 1].min()) - margin, 0, H - 1))
-    u1 = int(np.clip(np.ceil(uv[:, 0].max()) + margin, u0, W - 1))
-    v1 = int(np.clip(np.ceil(uv[:, 1].max()) + margin, v0, H - 1))
-    return u0, v0, u1 - u0 + 1, v1 - v0 + 1
-
-
-def render_window(camera, client, window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Render only a window of the camera's image (an off-axis frustum), pasted into a full-size image.
-
-    TinyRenderer's cost is proportional to the pixels rendered; the window of an object is ~15× smaller than
-    the 640×480 image. The window's projection matrix moves the principal point by the window offset, so its
-    pixels equal the same pixels of the full render (to float rounding, ~1e-6 m; ``tests`` compare them).
-
-    Args:
-        camera: :class:`rtg.sim.camera.Camera` (its K and ``T_world_cam`` describe the FULL image).
-        client: PyBullet client.
-        window: ``(u0, v0, w, h)`` from :func:`object_window`.
-
-    Returns:
-        ``(depth (H, W) float32 metres along the optical axis, body (H, W) int32 body ids)`` of the full image
-        size; outside the window depth is ``far`` and body −1 (nothing rendered there).
-    """
-    import pybullet as pb
-
-    cfg = camera.config
-    W, H, f = cfg.width, cfg.height, cfg.fy
-    u0, v0, w, h = (int(x) for x in window)
-    T_gl = camera.T_world_cam.copy()
-    T_gl[:3, 1] *= -1.0
-    T_gl[:3, 2] *= -1.0
-    view = np.linalg.inv(T_gl).T.reshape(-1).tolist()
-    n, fa = cfg.near, cfg.far
-    P = np.zeros((4, 4))
-    P[0, 0], P[1, 1] = 2.0 * f / w, 2.0 * f / h
-    # Shift the principal point from the window's centre to where the full image's lies in window pixels.
-    P[0, 2] = (w - W + 2.0 * u0) / w
-    P[1, 2] = ((H - h) - 2.0 * v0) / h
-    P[2, 2], P[2, 3], P[3, 2] = (fa + n) / (n - fa), 2.0 * fa * n / (n - fa), -1.0
-    try:
-        _, _, _, zbuf, seg = client.getCameraImage(
-            w, h, viewMatrix=view, projectionMatrix=P.T.reshape(-1).tolist(), renderer=pb.ER_TINY_RENDERER,
-            shadow=0, flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
-        )
-    except pb.error as exc:  # pragma: no cover - PyBullet-level failure
-        raise SimulationError(f"PyBullet getCameraImage failed: {exc}") from exc
-    zbuf = np.asarray(zbuf, dtype=np.float64).reshape(h, w)
-    seg = np.asarray(seg, dtype=np.int64).reshape(h, w)
-    depth = np.full((H, W), fa, dtype=np.float32)
-    body = np.full((H, W), -1, dtype=np.int32)
-    depth[v0 : v0 + h, u0 : u0 + w] = (fa * n / (fa - (fa - n) * zbuf)).astype(np.float32)
-    body[v0 : v0 + h, u0 : u0 + w] = np.where(seg < 0, -1, seg & ((1 << 24) - 1))
-    return depth, body
-
-
-def add_depth_noise(depth: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
-    """(H, W) float32 depth plus N(0, std²) noise (the input itself when ``std`` is 0)."""
-    if std == 0.0:
-        return depth
-    return (depth + std * rng.standard_normal(depth.shape)).astype(np.float32)
-
-
-# --------------------------------------------------------------------------------------------- grasps
-def sample_random_grasps(depth: np.ndarray, mask: np.ndarray, rng: np.random.Generator, n: int,
-                         depth_offset: tuple[float, float]) -> np.ndarray:
-    """Uniformly random image grasps inside a mask, as the grasp search proposes them.
-
-    Args:
-        depth: (H, W) float depth, metres along the optical axis.
-        mask: (H, W) bool object mask (at least one pixel).
-        rng: random source.
-        n: number of grasps.
-        depth_offset: (min, max) gripper depth below the surface at the grasp pixel, metres.
-
-    Returns:
-        (n, 4) float64 ``[u px, v px, z m, θ rad]``: (u, v) a mask pixel plus U[−0.5, 0.5) jitter (clipped to
-        the image), z = depth at the nearest pixel + δ, θ ~ U[−π/2, π/2).
-    """
-    H, W = depth.shape
-    pix = np.flatnonzero(mask.reshape(-1))
-    pick = pix[rng.integers(0, len(pix), size=n)]
-    v0, u0 = np.divmod(pick, W)
-    jitter = rng.uniform(-0.5, 0.5, size=(n, 2))
-    u = np.clip(u0 + jitter[:, 0], 0.0, W - 1.0)
-    v = np.clip(v0 + jitter[:, 1], 0.0, H - 1.0)
-    ui, vi = np.clip(np.rint(u).astype(np.int64), 0, W - 1), np.clip(np.rint(v).astype(np.int64), 0, H - 1)
-    z = depth[vi, ui].astype(np.float64) + rng.uniform(depth_offset[0], depth_offset[1], size=n)
-    theta = rng.uniform(-np.pi / 2, np.pi / 2, size=n)
-    return np.column_stack([u, v, z, theta])
-
-
-def grasp_poses(grasps: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World TCP rotations and positions of image grasps (vectorised :func:`rtg.grasp.geometry.image_grasp_to_pose`).
-
-    Args:
-        grasps: (N, 4) ``[u px, v px, z m, θ rad]``.
-        K: (3, 3) intrinsics.
-        T_world_cam: (4, 4) camera-to-world transform.
-
-    Returns:
-        ``(R (N, 3, 3), p (N, 3))``: TCP-to-world rotations (columns x, y jaw, z approach = optical axis) and
-        TCP positions, metres, world frame.
-    """
-    g = np.asarray(grasps, dtype=np.float64).reshape(-1, 4)
-    n = len(g)
-    Kinv = np.linalg.inv(K)
-    p_cam = (np.column_stack([g[:, 0], g[:, 1], np.ones(n)]) @ Kinv.T) * g[:, 2:3]
-    d = np.linalg.solve(K[:2, :2], np.vstack([np.cos(g[:, 3]), np.sin(g[:, 3])])).T  # (N, 2)
-    y = np.column_stack([d, np.zeros(n)])
-    y /= np.linalg.norm(y, axis=1, keepdims=True)
-    z = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (n, 3))
-    x = np.cross(y, z)
-    R_cam = np.stack([x, y, z], axis=2)  # columns
-    Rw, tw = T_world_cam[:3, :3], T_world_cam[:3, 3]
-    return np.einsum("ij,njk->nik", Rw, R_cam), p_cam @ Rw.T + tw
-
-
-def label_grasps(client: Any, body_id: int, rotations: np.ndarray, positions: np.ndarray,
-                 rng: np.random.Generator, *, model: WrenchModel | None = None,
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Nominal ε, force closure and robust ε of many grasps with one batch of ray casts.
-
-    The dataset's view of :func:`rtg.grasp.quality.evaluate_grasps` (equal, grasp by grasp, to
-    :func:`~rtg.grasp.quality.evaluate_grasp` on each pose in turn with the same generator), as arrays.
-
-    Args:
-        client: PyBullet client.
-        body_id: target body.
-        rotations: (N, 3, 3) TCP-to-world rotations.
-        positions: (N, 3) TCP positions, metres, world frame.
-        rng: perturbation source.
-        model: the wrench model; None: ``WrenchModel.preset("dataset")`` (:meth:`GenerateConfig.wrench_model`
-            gives the one a config labels with).
-
-    Returns:
-        ``(ferrari_canny (N,) float64, force_closure (N,) bool, robust_ferrari_canny (N,) float64)``.
-    """
-    from rtg.grasp.quality import evaluate_grasps
-
-    qs = evaluate_grasps(
-        client, body_id, np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3),
-        np.asarray(positions, dtype=np.float64).reshape(-1, 3), rng,
-        model=WrenchModel.preset("dataset") if model is None else model,
-    )
-    fc0 = np.array([q.ferrari_canny for q in qs], dtype=np.float64)
-    closure = np.array([q.force_closure for q in qs], dtype=bool)
-    robust = np.array([q.robust_ferrari_canny for q in qs], dtype=np.float64)
-    return fc0, closure, robust
 
 
 # --------------------------------------------------------------------------------------------- the shard job

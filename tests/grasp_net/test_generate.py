@@ -16,18 +16,9 @@ from rtg.grasp.quality import evaluate_grasp
 from rtg.grasp.wrench import WrenchModel
 from rtg.grasp_net.dataset import GraspDatasetReader
 from rtg.grasp_net.format import REQUIRED_FIELDS, SPLIT_NAMES
-from rtg.grasp_net.generate import (
-    GenerateConfig,
-    dataset_camera,
-    generate_dataset,
-    generate_shard,
-    grasp_poses,
-    label_grasps,
-    object_window,
-    render_window,
-    sample_random_grasps,
-    shard_specs,
-)
+from rtg.grasp_net.generate import GenerateConfig, generate_dataset, generate_shard, shard_specs
+from rtg.grasp_net.labels import grasp_poses, label_grasps, sample_random_grasps
+from rtg.grasp_net.views import dataset_camera, object_window, render_window
 
 TINY = GenerateConfig(split="train", num_objects=4, poses_per_object=1, cameras_per_pose=1, grasps_per_image=24,
                       robust_samples=4, seed=3)
