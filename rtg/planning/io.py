@@ -8,9 +8,21 @@ Supported inputs:
   planner treats NaN as "no depth" (discovery ignores the pixel, the GQ-CNN crop fills it from the nearest
   valid pixel).
 * colour: any image OpenCV reads (PNG, JPG, ...); returned as RGB uint8 (OpenCV reads BGR).
-* intrinsics: a JSON 3×3 matrix (a list of lists, or ``{"K": [[...], ...]}``, flat lists of 9 allowed), the
-  Dex-Net / autolab_core ``.intr`` JSON (``_fx``, ``_fy``, ``_cx``, ``_cy``, optional ``_skew``, ``_width``,
-  ``_height``), or the string ``"fx,fy,cx,cy"``.
+* intrinsics, from a JSON or YAML file:
+
+  - a 3×3 matrix (a list of lists, or ``{"K": [[...], ...]}``, flat lists of 9 numbers row-major allowed),
+    optionally with ``width`` / ``height``;
+  - a plain ``{"fx", "fy", "cx", "cy"}`` (the principal point also as ``x_offset`` / ``y_offset``, as some
+    RealSense tools write it, or ``ppx`` / ``ppy``, as pyrealsense2's ``rs.intrinsics``);
+  - Open3D's ``PinholeCameraIntrinsic`` JSON (``width``, ``height``, ``intrinsic_matrix``: 9 numbers,
+    column-major);
+  - a ROS ``camera_info`` YAML of ``camera_calibration`` (``image_width``, ``image_height``,
+    ``camera_matrix: {rows, cols, data}``), or a dumped ``sensor_msgs/CameraInfo`` (``width``, ``height``, ``K``
+    in ROS 1 or ``k`` in ROS 2, row-major);
+  - the Dex-Net / autolab_core ``.intr`` JSON (``_fx``, ``_fy``, ``_cx``, ``_cy``, optional ``_skew``,
+    ``_width``, ``_height``);
+
+  or the string ``"fx,fy,cx,cy"``. Distortion coefficients are ignored (rectify the images first).
 
 Every problem raises :class:`rtg.errors.InputError` naming the file and what was expected and found.
 """
@@ -126,49 +138,104 @@ def _matrix(value: object, source: str) -> np.ndarray:
     return K
 
 
-def _from_json(obj: object, source: str) -> Intrinsics:
-    if isinstance(obj, dict) and "_fx" in obj:  # autolab_core CameraIntrinsics.save
-        try:
-            fx, fy = float(obj["_fx"]), float(obj.get("_fy", obj["_fx"]))
-            cx, cy = float(obj["_cx"]), float(obj["_cy"])
-            skew = float(obj.get("_skew", 0.0) or 0.0)
-            w = obj.get("_width")
-            h = obj.get("_height")
-            width = None if w is None else int(w)
-            height = None if h is None else int(h)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"intrinsics {source}: expected an autolab .intr JSON with numeric _fx, _fy, _cx, "
-                             f"_cy (and _width, _height), found {exc!r}") from exc
+def _number(obj: dict, key: str, source: str, fmt: str) -> float:
+    try:
+        v = float(obj[key])
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"intrinsics {source}: expected a number for {key!r} ({fmt}), found {obj[key]!r}") from exc
+    return v
+
+
+def _size(obj: dict, source: str) -> tuple[int | None, int | None]:
+    for wk, hk in (("width", "height"), ("image_width", "image_height"), ("_width", "_height")):
+        if obj.get(wk) is not None and obj.get(hk) is not None:
+            try:
+                return int(obj[wk]), int(obj[hk])
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"intrinsics {source}: expected integer {wk}/{hk}, found "
+                                 f"{obj[wk]!r}/{obj[hk]!r}") from exc
+    return None, None
+
+
+def _ros_matrix(value: object, source: str) -> np.ndarray:
+    """A ROS matrix: ``{rows, cols, data}`` (camera_info YAML of camera_calibration) or a flat list (a dumped
+    ``sensor_msgs/CameraInfo``: ``K`` in ROS 1, ``k`` in ROS 2), row-major."""
+    if isinstance(value, dict):
+        if "data" not in value:
+            raise InputError(f"intrinsics {source}: expected camera_matrix {{rows, cols, data}}, found keys "
+                             f"{sorted(value)}")
+        value = value["data"]
+    return _matrix(value, source)
+
+
+def _from_mapping(obj: object, source: str) -> Intrinsics:
+    """Intrinsics from a parsed JSON / YAML document (see :func:`load_intrinsics` for the formats)."""
+    if not isinstance(obj, dict):
+        return Intrinsics(_matrix(obj, source), None, None, source)
+    width, height = _size(obj, source)
+    if "_fx" in obj:  # autolab_core CameraIntrinsics.save
+        for key in ("_fx", "_cx", "_cy"):
+            if key not in obj:
+                raise InputError(f"intrinsics {source}: expected an autolab .intr JSON with _fx, _fy, _cx, _cy, "
+                                 f"found no {key!r}")
+        fx = _number(obj, "_fx", source, "autolab .intr")
+        fy = _number(obj, "_fy", source, "autolab .intr") if "_fy" in obj else fx
+        cx, cy = _number(obj, "_cx", source, "autolab .intr"), _number(obj, "_cy", source, "autolab .intr")
+        skew = _number(obj, "_skew", source, "autolab .intr") if obj.get("_skew") is not None else 0.0
         K = np.array([[fx, skew, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
-        return Intrinsics(K, width, height, source)
-    width = height = None
-    if isinstance(obj, dict):
-        for key in ("K", "camera_matrix", "intrinsic_matrix"):
-            if key in obj:
-                value = obj[key]
-                break
-        else:
-            raise InputError(f"intrinsics {source}: expected a 3x3 list of lists, {{'K': ...}} or an autolab .intr "
-                             f"JSON (_fx, _fy, _cx, _cy), found keys {sorted(obj)}")
-        for wk, hk in (("width", "height"), ("image_width", "image_height")):
-            if wk in obj and hk in obj:
-                try:
-                    width, height = int(obj[wk]), int(obj[hk])
-                except (TypeError, ValueError) as exc:
-                    raise InputError(f"intrinsics {source}: expected integer {wk}/{hk}, found "
-                                     f"{obj[wk]!r}/{obj[hk]!r}") from exc
-                break
+    elif "fx" in obj:  # plain {"fx", "fy", "cx", "cy"} (principal point also as x_offset / y_offset, ppx / ppy)
+        px = next((k for k in ("cx", "x_offset", "ppx") if k in obj), None)
+        py = next((k for k in ("cy", "y_offset", "ppy") if k in obj), None)
+        if px is None or py is None:
+            raise InputError(f"intrinsics {source}: expected fx, fy and the principal point as cx/cy (or "
+                             f"x_offset/y_offset, ppx/ppy), found keys {sorted(obj)}")
+        fx, cx, cy = (_number(obj, k, source, "fx/fy/cx/cy") for k in ("fx", px, py))
+        fy = _number(obj, "fy", source, "fx/fy/cx/cy") if "fy" in obj else fx
+        K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+    elif "intrinsic_matrix" in obj:  # Open3D PinholeCameraIntrinsic: 9 numbers, column-major (Eigen)
+        M = _matrix(obj["intrinsic_matrix"], source)
+        K = M.T if np.ndim(obj["intrinsic_matrix"]) == 1 else M  # a nested 3x3 list is read as written
+    elif "camera_matrix" in obj:  # ROS camera_calibration YAML (or an OpenCV-style JSON with a 3x3 list)
+        K = _ros_matrix(obj["camera_matrix"], source)
+    elif "K" in obj or "k" in obj:  # {"K": 3x3} or a dumped sensor_msgs/CameraInfo (K / k: 9 numbers, row-major)
+        K = _ros_matrix(obj["K"] if "K" in obj else obj["k"], source)
     else:
-        value = obj
-    return Intrinsics(_matrix(value, source), width, height, source)
+        raise InputError(f"intrinsics {source}: expected a 3x3 list of lists, {{'K': ...}}, {{fx, fy, cx, cy}}, "
+                         f"an Open3D intrinsic_matrix, a ROS camera_info (camera_matrix / K) or an autolab .intr "
+                         f"(_fx, _fy, _cx, _cy), found keys {sorted(obj)}")
+    return Intrinsics(K, width, height, source)
+
+
+def _parse_file(p: Path) -> object:
+    """A JSON or YAML document (YAML for ``.yaml`` / ``.yml``, and as the fallback when JSON fails)."""
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"intrinsics {p}: expected a JSON or YAML text file, found unreadable content "
+                         f"({exc})") from exc
+    if p.suffix.lower() not in (".yaml", ".yml"):
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as exc:
+            json_error = exc
+    else:
+        json_error = None
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        what = "JSON" if json_error is not None else "YAML"
+        raise InputError(f"intrinsics {p}: expected a {what} file, found unreadable content "
+                         f"({json_error if json_error is not None else exc})") from exc
 
 
 def load_intrinsics(spec: str | os.PathLike[str] | np.ndarray) -> Intrinsics:
     """Read camera intrinsics.
 
     Args:
-        spec: a JSON file (3×3 list of lists, ``{"K": ...}`` optionally with ``width``/``height``, or the
-            autolab ``.intr`` format), the string ``"fx,fy,cx,cy"`` (pixels), or a (3, 3) array.
+        spec: a JSON or YAML file (formats in the module docstring), the string ``"fx,fy,cx,cy"`` (pixels), or a
+            (3, 3) array.
 
     Returns:
         :class:`Intrinsics` (K validated: finite, fx, fy > 0, last row (0, 0, 1)).
@@ -182,11 +249,7 @@ def load_intrinsics(spec: str | os.PathLike[str] | np.ndarray) -> Intrinsics:
         text = str(spec)
         p = Path(text)
         if p.is_file():
-            try:
-                obj = json.loads(p.read_text())
-            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-                raise InputError(f"intrinsics {p}: expected a JSON file, found unreadable content ({exc})") from exc
-            info = _from_json(obj, str(p))
+            info = _from_mapping(_parse_file(p), str(p))
         elif _NUMBERS.match(text):
             try:
                 fx, fy, cx, cy = (float(x) for x in text.split(","))

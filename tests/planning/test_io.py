@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -87,11 +88,40 @@ def test_every_intrinsics_format_gives_K(scene, tmp_path) -> None:
         intr = load_intrinsics(spec)
         np.testing.assert_allclose(intr.K, scene.K, rtol=0, atol=1e-9, err_msg=kind)
         np.testing.assert_array_equal(check_intrinsics_for_image(intr, (H, W)), intr.K)
-        if kind in ("dict", "intr"):
-            assert (intr.width, intr.height) == (W, H)
+        if kind not in ("list", "plain", "offsets", "string"):
+            assert (intr.width, intr.height) == (W, H), kind
+        else:
+            assert intr.width is None and intr.height is None, kind
     flat = tmp_path / "flat.json"
     flat.write_text(json.dumps({"K": scene.K.reshape(-1).tolist()}))
     np.testing.assert_allclose(load_intrinsics(flat).K, scene.K)
+
+
+def test_open3d_matrix_is_column_major_and_the_real_camera_params_load(tmp_path) -> None:
+    # Open3D stores intrinsic_matrix column-major: [fx, 0, 0, 0, fy, 0, cx, cy, 1]
+    p = tmp_path / "o3d.json"
+    p.write_text(json.dumps({"width": 640, "height": 480, "intrinsic_matrix": [600, 0, 0, 0, 601, 0, 320, 241, 1]}))
+    np.testing.assert_array_equal(load_intrinsics(p).K, [[600, 0, 320], [0, 601, 241], [0, 0, 1]])
+    real = Path(__file__).resolve().parents[3] / "shared" / "real" / "tabletop-realsense" / "camera_params.json"
+    if not real.is_file():
+        pytest.skip(f"the real frames are not here ({real}): ../shared is absent")
+    d = json.loads(real.read_text())
+    np.testing.assert_array_equal(load_intrinsics(real).K, [[d["fx"], 0, d["x_offset"]], [0, d["fy"], d["y_offset"]],
+                                                          [0, 0, 1]])
+
+
+@pytest.mark.parametrize("content, match", [
+    ("image_width: 640\ncamera_matrix: {rows: 3, cols: 3}\n", "camera_matrix"),
+    ("fx: 600\nfy: 600\ncx: 320\n", "principal point"),
+    ("fx: [600]\nfy: 600\ncx: 320\ncy: 240\n", "fx"),
+    ("K: [1, 2, 3]\n", "3x3"),
+    (": : :\n  - [\n", "YAML"),
+])
+def test_bad_yaml_intrinsics_name_the_problem(tmp_path, content: str, match: str) -> None:
+    p = tmp_path / "cam.yaml"
+    p.write_text(content)
+    with pytest.raises(InputError, match=match):
+        load_intrinsics(p)
 
 
 def test_intrinsics_that_do_not_fit_the_image(scene, tmp_path) -> None:
