@@ -6,7 +6,6 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pytest
 from pybullet_utils.bullet_client import BulletClient
 
@@ -23,15 +22,6 @@ from rtg.sim.objects import (
 )
 from rtg.sim.primitives import PRIMITIVE_NAMES
 from rtg.testing.raycast import ray_extent
-
-
-@pytest.fixture()
-def client():
-    c = BulletClient(connection_mode=pybullet.DIRECT)
-    try:
-        yield c
-    finally:
-        c.disconnect()
 
 
 def test_split_sizes_and_membership() -> None:

@@ -7,7 +7,6 @@ import re
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pybullet_data
 import pytest
 from pybullet_utils.bullet_client import BulletClient
@@ -36,15 +35,6 @@ NOMINAL = {
     "star_prism": (0.035 * (1 + np.cos(np.pi / 5)), 2 * 0.035 * np.sin(2 * np.pi / 5), 0.05),
 }
 TOL = 0.003
-
-
-@pytest.fixture()
-def client():
-    c = BulletClient(connection_mode=pybullet.DIRECT)
-    try:
-        yield c
-    finally:
-        c.disconnect()
 
 
 def _load(client: BulletClient, name: str, pos=(0.0, 0.0, 1.0), yaw: float = 0.0) -> int:
