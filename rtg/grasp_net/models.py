@@ -153,6 +153,13 @@ class GQCNN(nn.Module):
         return self.out(m)
 
 
+def _cpu_variant(channels: tuple[int, int, int], fc: int) -> GQCNNConfig:
+    """The CPU family's shape: a 5×5 and two 3×3 convs with ``channels``, each followed by a 2×2 max-pool, no
+    LRN; ``fc`` units in the image-stream and the merged fc, 16 in the z-stream fc."""
+    convs = tuple((kernel, ch, 2, False) for kernel, ch in zip((5, 3, 3), channels))
+    return GQCNNConfig(convs=convs, fc_image=fc, fc_pose=16, fc_merge=fc)
+
+
 ARCHITECTURES: dict[str, GQCNNConfig] = {
     # Dex-Net 2.0, as published.
     "gqcnn-2.0": GQCNNConfig(
@@ -163,27 +170,12 @@ ARCHITECTURES: dict[str, GQCNNConfig] = {
     ),
     # rtg's CPU variant: pooled after every conv, narrow, no LRN; ~65x fewer FLOPs than gqcnn-2.0.
     # Chosen by `rtg bench net` among candidates (BENCHMARKS.md, "Grasp-quality network"); the shipped default.
-    "gqcnn-cpu": GQCNNConfig(
-        convs=((5, 16, 2, False), (3, 32, 2, False), (3, 32, 2, False)),
-        fc_image=128,
-        fc_pose=16,
-        fc_merge=128,
-    ),
+    "gqcnn-cpu": _cpu_variant((16, 32, 32), fc=128),
     # gqcnn-cpu with a 64-channel last conv and 256-unit fcs: 3.6x the parameters (the extra work is in the
     # small 8x8 / fc layers); no more accurate (BENCHMARKS.md, "Grasp-quality network").
-    "gqcnn-cpu-wide": GQCNNConfig(
-        convs=((5, 16, 2, False), (3, 32, 2, False), (3, 64, 2, False)),
-        fc_image=256,
-        fc_pose=16,
-        fc_merge=256,
-    ),
+    "gqcnn-cpu-wide": _cpu_variant((16, 32, 64), fc=256),
     # A still smaller candidate (half the channels): ~2.6x fewer FLOPs than gqcnn-cpu.
-    "gqcnn-cpu-tiny": GQCNNConfig(
-        convs=((5, 8, 2, False), (3, 16, 2, False), (3, 32, 2, False)),
-        fc_image=128,
-        fc_pose=16,
-        fc_merge=128,
-    ),
+    "gqcnn-cpu-tiny": _cpu_variant((8, 16, 32), fc=128),
 }
 """Registered architectures by name."""
 
