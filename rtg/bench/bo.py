@@ -9,8 +9,8 @@ object's characteristic length):
 
 * ``metric="signed"`` (default; the seed paper uses "a wrench space based metric ... able to evaluate both
   force-closure and non-force-closure grasps", Ciocarlie et al.):
-  :func:`rtg.grasp.quality.signed_ferrari_canny` — the Ferrari–Canny ε in force closure, minus the distance
-  from the origin to the wrench hull otherwise. A grasp whose jaws miss, or whose open hand intersects the
+  :func:`rtg.grasp.quality.ferrari_canny` with ``signed=True`` — the Ferrari–Canny ε in force closure, minus
+  the distance from the origin to the wrench hull otherwise. A grasp whose jaws miss, or whose open hand intersects the
   object (:func:`rtg.grasp.contacts.gripper_collides`), scores the deliberate ``floor``
   = −1.05 · √(1 + λ²(D + μ r)²) (λ the torque scale, D the AABB diagonal, r the torsion radius): a bound
   below every signed value any contact pair on the object can have (the distance to a hull is at most the
@@ -119,7 +119,7 @@ class PrimitiveGraspProblem:
     Args:
         name: primitive name (:data:`PRIMITIVES`).
         dims: 2 or 4.
-        metric: ``"signed"`` — :func:`rtg.grasp.quality.signed_ferrari_canny` (ε in force closure, minus the
+        metric: ``"signed"`` — :func:`rtg.grasp.quality.ferrari_canny`, ``signed=True`` (ε in force closure, minus the
             wrench-space distance to force closure otherwise); ``"eps"`` — :func:`rtg.grasp.quality.ferrari_canny`
             (0 without force closure). Misses and colliding grasps score :attr:`floor`.
         client: a PyBullet client to use (one is created and owned otherwise; :meth:`close` it).
@@ -140,7 +140,7 @@ class PrimitiveGraspProblem:
         from pybullet_utils import bullet_client
 
         from rtg.grasp.contacts import find_contacts_batch, gripper_collides
-        from rtg.grasp.quality import characteristic_length, ferrari_canny, signed_ferrari_canny
+        from rtg.grasp.quality import characteristic_length, ferrari_canny
         from rtg.grasp.types import GripperPose
         from rtg.grasp.wrench import WrenchModel
         from rtg.sim.primitives import primitive_urdf
@@ -150,7 +150,7 @@ class PrimitiveGraspProblem:
         self.wrench = WrenchModel.preset("benchmark") if wrench is None else wrench
         self._find, self._collides, self._Pose = find_contacts_batch, gripper_collides, GripperPose
         self.metric = metric
-        self._fc = ferrari_canny if metric == "eps" else signed_ferrari_canny
+        self._fc, self._signed = ferrari_canny, metric != "eps"
         self._own = client is None
         self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT) if client is None else client
         self.body = self.client.loadURDF(str(primitive_urdf(name)), basePosition=[0, 0, 0], useFixedBase=True)
@@ -213,7 +213,7 @@ class PrimitiveGraspProblem:
         for i, con in enumerate(contacts):
             if con is None:
                 continue
-            q = self._fc(con, self.mu, torque_scale=self.torque_scale, **self.wrench.cone_kwargs())
+            q = self._fc(con, self.mu, torque_scale=self.torque_scale, signed=self._signed, **self.wrench.cone_kwargs())
             # ε: only a positive value can be spoilt by a collision (the rest already scores the floor 0);
             # signed: every grasp with contacts has a value above the floor, so every one is checked
             if q > self.floor:

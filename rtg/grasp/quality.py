@@ -49,7 +49,6 @@ __all__ = [
     "GraspQuality",
     "contact_wrenches",
     "ferrari_canny",
-    "signed_ferrari_canny",
     "hull_distance",
     "force_closure",
     "characteristic_length",
@@ -151,31 +150,51 @@ def ferrari_canny(
     n_edges: int = 8,
     soft_fingers: bool = True,
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
+    signed: bool = False,
 ) -> float:
-    """Ferrari–Canny ε (L1) of the contacts in 6-D wrench space (see the module docstring).
+    """Ferrari–Canny ε (L1) of the contacts in 6-D wrench space (see the module docstring), or its signed form.
+
+    The signed form is the wrench-space metric "able to evaluate both force-closure and non-force-closure
+    grasps" of Ciocarlie et al. (used by the seed paper 000): with the primitive wrenches W of
+    :func:`contact_wrenches`,
+
+    * ε > 0 (origin strictly inside conv W): the value is ε, exactly the unsigned value;
+    * otherwise: ``−min_{w ∈ conv W} ‖w‖`` ≤ 0, how far the best unit-effort wrench combination is from
+      balancing (0 on the boundary), via :func:`hull_distance`.
+
+    The signed value is continuous in the wrenches across the force-closure boundary and non-decreasing in μ
+    (the hull grows with μ). It is bounded below by ``−min_i ‖w_i‖`` (the distance to a hull is at most the
+    distance to any of its points).
 
     Args:
-        contacts: the contacts, or ``None`` for a missed grasp (ε = 0).
+        contacts: the contacts, or ``None`` for a missed grasp (no wrench at all): ε = 0, or ``-inf`` when
+            ``signed`` — callers choose their own finite floor for misses.
         mu: friction coefficient, ≥ 0.
         torque_scale: factor on torques, 1/metres.
         n_edges: friction-cone edges per contact.
         soft_fingers: include torsional friction.
         torsion_radius: effective patch radius for torsional friction, metres.
+        signed: return the signed quality instead of ε.
 
     Returns:
-        ε ≥ 0 (0 when not in force closure or the hull is degenerate).
+        ε ≥ 0 (0 when not in force closure or the hull is degenerate); with ``signed``, the signed quality
+        (scaled wrench units, as ε).
     """
     if contacts is None:
-        return 0.0
-    if soft_fingers and len(contacts.points) == 2 and not force_closure(contacts, mu):
-        # Two soft-finger contacts are in force closure iff the line between them lies strictly inside both
-        # (true) friction cones (Nguyen 1988); the linearised cones are inner approximations, so ε = 0.
+        return -math.inf if signed else 0.0
+    # Two soft-finger contacts are in force closure iff the line between them lies strictly inside both (true)
+    # friction cones (Nguyen 1988); the linearised cones are inner approximations, so ε = 0 without it.
+    closed = not (soft_fingers and len(contacts.points) == 2) or force_closure(contacts, mu)
+    if not (closed or signed):
         return 0.0
     W = contact_wrenches(
         contacts, mu, torque_scale=torque_scale, n_edges=n_edges, soft_fingers=soft_fingers,
         torsion_radius=torsion_radius,
     )
-    return _epsilon(W)
+    if not signed:
+        return _epsilon(W)
+    # without force closure ε = 0, so only the outside distance is left (≤ 0)
+    return hull_distance(W) if closed else min(hull_distance(W), 0.0)
 
 
 def _ldp_distance(A: np.ndarray, b: np.ndarray) -> float:
@@ -245,49 +264,6 @@ def hull_distance(points: np.ndarray) -> float:
     if inside > 1e-12:
         return inside
     return -_ldp_distance(A, b)
-
-
-def signed_ferrari_canny(
-    contacts: Contacts | None,
-    mu: float,
-    *,
-    torque_scale: float,
-    n_edges: int = 8,
-    soft_fingers: bool = True,
-    torsion_radius: float = DEFAULT_TORSION_RADIUS,
-) -> float:
-    """Signed Ferrari–Canny quality: ε in force closure, minus the origin's distance to the hull otherwise.
-
-    The wrench-space metric "able to evaluate both force-closure and non-force-closure grasps" of
-    Ciocarlie et al. (used by the seed paper 000): with the primitive wrenches W of
-    :func:`contact_wrenches`,
-
-    * ε > 0 (origin strictly inside conv W): the value is ε, exactly :func:`ferrari_canny`;
-    * otherwise: ``−min_{w ∈ conv W} ‖w‖`` ≤ 0, how far the best unit-effort wrench combination is from
-      balancing (0 on the boundary), via :func:`hull_distance`.
-
-    The value is continuous in the wrenches across the force-closure boundary and non-decreasing in μ (the
-    hull grows with μ). It is bounded below by ``−min_i ‖w_i‖`` (the distance to a hull is at most the
-    distance to any of its points).
-
-    Args:
-        contacts: the contacts; ``None`` (a missed grasp, no wrench at all) returns ``-inf`` — callers choose
-            their own finite floor for misses.
-        mu, torque_scale, n_edges, soft_fingers, torsion_radius: as :func:`ferrari_canny`.
-
-    Returns:
-        Signed quality (scaled wrench units, as ε).
-    """
-    if contacts is None:
-        return -math.inf
-    W = contact_wrenches(
-        contacts, mu, torque_scale=torque_scale, n_edges=n_edges, soft_fingers=soft_fingers,
-        torsion_radius=torsion_radius,
-    )
-    if soft_fingers and len(contacts.points) == 2 and not force_closure(contacts, mu):
-        # as ferrari_canny: no force closure means ε = 0, so only the outside distance is left (≤ 0)
-        return min(hull_distance(W), 0.0)
-    return hull_distance(W)
 
 
 def force_closure(contacts: Contacts | None, mu: float) -> bool:

@@ -20,7 +20,6 @@ from rtg.grasp.quality import (
     force_closure,
     hull_distance,
     robust_ferrari_canny,
-    signed_ferrari_canny,
 )
 from rtg.grasp.types import GripperPose
 from rtg.grasp.wrench import WrenchModel
@@ -290,7 +289,7 @@ def test_signed_epsilon_equals_epsilon_in_force_closure_and_minus_distance_outsi
     for _ in range(80):
         ct = _random_contacts(rng, 0.35)
         mu = float(rng.uniform(0.2, 0.8))
-        s = signed_ferrari_canny(ct, mu, torque_scale=SCALE)
+        s = ferrari_canny(ct, mu, torque_scale=SCALE, signed=True)
         e = ferrari_canny(ct, mu, torque_scale=SCALE)
         W = contact_wrenches(ct, mu, torque_scale=SCALE)
         assert s >= -np.min(np.linalg.norm(W, axis=1)) - 1e-12  # the documented lower bound
@@ -303,7 +302,7 @@ def test_signed_epsilon_equals_epsilon_in_force_closure_and_minus_distance_outsi
             if n_neg <= 12:  # the QP reference is slow: check a dozen
                 assert s == pytest.approx(-_qp_distance(W), rel=1e-6, abs=1e-9)
     assert n_pos > 5 and n_neg > 20
-    assert signed_ferrari_canny(None, 0.5, torque_scale=SCALE) == -math.inf
+    assert ferrari_canny(None, 0.5, torque_scale=SCALE, signed=True) == -math.inf
 
 
 def test_signed_epsilon_monotone_in_friction_and_rigid_invariant() -> None:
@@ -311,7 +310,7 @@ def test_signed_epsilon_monotone_in_friction_and_rigid_invariant() -> None:
     mus = np.linspace(0.0, 1.0, 11)
     for seed in range(5):
         ct = _random_contacts(rng, 0.25)
-        s = np.array([signed_ferrari_canny(ct, float(m), torque_scale=SCALE) for m in mus])
+        s = np.array([ferrari_canny(ct, float(m), torque_scale=SCALE, signed=True) for m in mus])
         assert np.all(np.diff(s) >= -1e-9)
         assert s[0] < 0  # frictionless: never force closure, and strictly away from it
         T = np.eye(4)
@@ -319,6 +318,6 @@ def test_signed_epsilon_monotone_in_friction_and_rigid_invariant() -> None:
         T[:3, 3] = rng.uniform(-1, 1, 3)
         moved = ct.transformed(T)
         for m in (0.3, 0.7):
-            a = signed_ferrari_canny(ct, m, torque_scale=SCALE)
-            b = signed_ferrari_canny(moved, m, torque_scale=SCALE)
+            a = ferrari_canny(ct, m, torque_scale=SCALE, signed=True)
+            b = ferrari_canny(moved, m, torque_scale=SCALE, signed=True)
             assert b == pytest.approx(a, rel=1e-7, abs=1e-10)
