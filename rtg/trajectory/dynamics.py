@@ -30,7 +30,8 @@ class Dynamics(ABC):
     """Discrete-time dynamics x_{t+1} = f(x_t, u_t, t).
 
     Subclasses set :attr:`nx`, :attr:`nu` and :attr:`horizon_max` (``None`` when time-invariant) and implement
-    :meth:`step` (which must broadcast over leading batch dimensions) and :meth:`jacobians`.
+    :meth:`step` (which must broadcast over leading batch dimensions) and :meth:`jacobians`; they may give
+    :meth:`rollout_policy` a faster route without a control box (:meth:`_unclipped_policy_rollout`).
     """
 
     nx: int
@@ -102,6 +103,10 @@ class Dynamics(ABC):
         Returns:
             X (N, T+1, nx) and U (N, T, nu).
         """
+        if u_min is None:
+            closed_form = self._unclipped_policy_rollout(x0, Xbar, Ubar, K, k, alphas)
+            if closed_form is not None:
+                return closed_form
         T = Ubar.shape[0]
         N = alphas.shape[0]
         X = np.empty((N, T + 1, self.nx))
@@ -115,6 +120,13 @@ class Dynamics(ABC):
             U[:, t] = u
             X[:, t + 1] = self.step(X[:, t], u, t)
         return X, U
+
+    def _unclipped_policy_rollout(
+        self, x0: np.ndarray, Xbar: np.ndarray, Ubar: np.ndarray, K: np.ndarray, k: np.ndarray, alphas: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The rollouts of :meth:`rollout_policy` without a control box, (X, U), by a faster route than the
+        step-by-step loop, or ``None`` (the default): the loop. Arguments as :meth:`rollout_policy`."""
+        return None
 
 
 class LinearDynamics(Dynamics):
@@ -200,19 +212,9 @@ class LinearDynamics(Dynamics):
             X[..., t + 1, :] = X[..., t, :] @ AT[t] + D[..., t, :]
         return X
 
-    def rollout_policy(
-        self,
-        x0: np.ndarray,
-        Xbar: np.ndarray,
-        Ubar: np.ndarray,
-        K: np.ndarray,
-        k: np.ndarray,
-        alphas: np.ndarray,
-        u_min: np.ndarray | None = None,
-        u_max: np.ndarray | None = None,
+    def _unclipped_policy_rollout(
+        self, x0: np.ndarray, Xbar: np.ndarray, Ubar: np.ndarray, K: np.ndarray, k: np.ndarray, alphas: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        if u_min is not None:
-            return super().rollout_policy(x0, Xbar, Ubar, K, k, alphas, u_min, u_max)
         # Without clipping the closed loop is affine: x_{t+1} = (A + B K) x_t + b0_t + α b1_t and
         # u_t = K_t x_t + (ū_t − K_t x̄_t) + α k_t, with the matrices and offsets computed for all t at once.
         # The loop is one product per step on the augmented rows z = [x_t, 1, α, u_{t-1}] for all step sizes:
