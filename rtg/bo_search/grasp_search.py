@@ -28,6 +28,7 @@ import numpy as np
 from rtg.bo_search.optimize import InnerConfig
 from rtg.bo_search.search import CEM, GPUCB, ExpectedImprovement, RandomSearch, Search, SearchResult
 from rtg.errors import ConfigError, InputError, SearchError
+from rtg.grasp.types import DEPTH_OFFSET_RANGE
 
 __all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS", "SEARCH_METHODS"]
 
@@ -56,8 +57,8 @@ class GraspSearchConfig:
             rest); ignored when ``inner=`` is passed to :func:`plan_grasp`.
     """
 
-    depth_offset_min: float = 0.005
-    depth_offset_max: float = 0.05
+    depth_offset_min: float = DEPTH_OFFSET_RANGE[0]
+    depth_offset_max: float = DEPTH_OFFSET_RANGE[1]
     outside_value: float = 0.0
     bbox_margin_px: float = 0.0
     batch_size: int = 5

@@ -22,6 +22,7 @@ from rtg.grasp.quality import (
     robust_ferrari_canny,
 )
 from rtg.grasp.types import (
+    DEPTH_OFFSET_RANGE,
     FINGER_LENGTH,
     FINGER_PAD_DEPTH,
     FINGER_THICKNESS,
@@ -38,6 +39,7 @@ from rtg.grasp.wrench import WrenchModel
 __all__ = [
     "AntipodalConfig",
     "Contacts",
+    "DEPTH_OFFSET_RANGE",
     "FINGER_LENGTH",
     "FINGER_PAD_DEPTH",
     "FINGER_THICKNESS",

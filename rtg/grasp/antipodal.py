@@ -34,7 +34,14 @@ import numpy as np
 from rtg.camera import check_intrinsics
 from rtg.errors import ConfigError, InputError
 from rtg.grasp.crop import fill_depth_holes
-from rtg.grasp.types import FINGER_THICKNESS, FINGER_TIP_Z, FINGER_WIDTH, PANDA_MAX_WIDTH, wrap_angle
+from rtg.grasp.types import (
+    DEPTH_OFFSET_RANGE,
+    FINGER_THICKNESS,
+    FINGER_TIP_Z,
+    FINGER_WIDTH,
+    PANDA_MAX_WIDTH,
+    wrap_angle,
+)
 
 __all__ = ["AntipodalConfig", "sample_antipodal", "depth_edges"]
 
@@ -64,8 +71,8 @@ class AntipodalConfig:
     depth_grad_thresh: float = 0.0025
     max_width: float = PANDA_MAX_WIDTH
     min_width: float = 0.0
-    depth_offset_min: float = 0.005
-    depth_offset_max: float = 0.05
+    depth_offset_min: float = DEPTH_OFFSET_RANGE[0]
+    depth_offset_max: float = DEPTH_OFFSET_RANGE[1]
     min_grasp_dist_px: float = 2.5
     min_grasp_angle: float = math.radians(10.0)
     mask_dilation_px: int = 2

@@ -27,6 +27,7 @@ from rtg.errors import InputError
 
 __all__ = [
     "NORMAL_MODELS",
+    "DEPTH_OFFSET_RANGE",
     "PANDA_MAX_WIDTH",
     "FINGER_WIDTH",
     "FINGER_PAD_DEPTH",
@@ -43,6 +44,10 @@ NORMAL_MODELS: tuple[str, ...] = ("patch", "pad", "crease")
 """Contact-normal models of the jaw contacts (:mod:`rtg.grasp.contacts`): ``"patch"`` (the surface normal where
 the pad's rays land), ``"pad"`` (a flat pad touching an edge, tip or tangent point inside it pushes along its
 own normal) and ``"crease"`` (``"pad"`` at edges and tips only, ``"patch"`` on smooth and flat surfaces)."""
+
+DEPTH_OFFSET_RANGE: tuple[float, float] = (0.005, 0.05)
+"""(min, max) gripper depth below the object's top surface at the grasp centre, metres: Dex-Net 2.0's range, the
+default of the antipodal sampler, the grasp search and dataset generation."""
 
 PANDA_MAX_WIDTH: float = 0.08
 """Maximum opening of the Panda parallel-jaw gripper, metres (two fingers of 0–0.04 m each)."""

@@ -55,8 +55,9 @@ from typing import Any
 import numpy as np
 
 from rtg.errors import ConfigError, SimulationError
-from rtg.grasp.types import NORMAL_MODELS, PANDA_MAX_WIDTH
+from rtg.grasp.types import DEPTH_OFFSET_RANGE, NORMAL_MODELS, PANDA_MAX_WIDTH
 from rtg.grasp.wrench import WrenchModel
+from rtg.sim.config import CameraConfig
 
 __all__ = [
     "GenerateConfig",
@@ -82,6 +83,9 @@ _log = logging.getLogger(__name__)
 TIMING_KEYS = ("scene", "render", "sample", "collide", "label", "crop", "physics")
 
 _SPLITS = ("train", "test", "primitives")
+
+_LABEL_MODEL = WrenchModel.preset("dataset")
+"""The labels' wrench model with :class:`GenerateConfig`'s defaults (its fields give them)."""
 
 
 def _check_range(name: str, lo_hi: Sequence[float], lo: float, hi: float) -> tuple[float, float]:
@@ -127,7 +131,8 @@ class GenerateConfig:
             (``"pad"`` at edges and tips only); :mod:`rtg.grasp.contacts`.
         mu_mean, mu_std: friction distribution N(mu_mean, mu_std²) truncated to [0, 1].
         min_mask_pixels: images whose object mask is smaller are skipped (object out of view).
-        image_width, image_height, fy: camera image size and focal length, pixels (as ``CameraConfig``).
+        image_width, image_height, fy: camera image size and focal length, pixels (by default those of
+            :class:`rtg.sim.CameraConfig`).
     """
 
     split: str = "train"
@@ -142,16 +147,16 @@ class GenerateConfig:
     camera_distance: tuple[float, float] = (0.65, 0.75)
     camera_tilt_deg: tuple[float, float] = (0.0, 20.0)
     target_offset: float = 0.02
-    depth_offset: tuple[float, float] = (0.005, 0.05)
-    robust_samples: int = 8
-    pad_rays: int = 2
-    normal_model: str = "patch"
-    mu_mean: float = 0.5
-    mu_std: float = 0.1
+    depth_offset: tuple[float, float] = DEPTH_OFFSET_RANGE
+    robust_samples: int = _LABEL_MODEL.n_samples
+    pad_rays: int = _LABEL_MODEL.pad_rays
+    normal_model: str = _LABEL_MODEL.normal_model
+    mu_mean: float = _LABEL_MODEL.mu_mean
+    mu_std: float = _LABEL_MODEL.mu_std
     min_mask_pixels: int = 30
-    image_width: int = 640
-    image_height: int = 480
-    fy: float = 525.0
+    image_width: int = CameraConfig.width
+    image_height: int = CameraConfig.height
+    fy: float = CameraConfig.fy
 
     def __post_init__(self) -> None:
         if self.split not in _SPLITS:
@@ -289,7 +294,6 @@ def dataset_camera(config: GenerateConfig, rng: np.random.Generator, aabb_min: n
         :class:`rtg.sim.camera.Camera`.
     """
     from rtg.sim.camera import Camera
-    from rtg.sim.config import CameraConfig
 
     dist = float(rng.uniform(*config.camera_distance))
     tilt = float(rng.uniform(*config.camera_tilt_deg))
@@ -514,7 +518,7 @@ def generate_shard(spec: ShardSpec) -> ShardResult:
     from rtg.grasp.crop import extract_crops
     from rtg.grasp.geometry import jaw_width_px
     from rtg.grasp.types import GripperPose
-    from rtg.sim.config import CameraConfig, SimConfig
+    from rtg.sim.config import SimConfig
     from rtg.sim.world import World
 
     cfg, k = spec.config, int(spec.index)
@@ -729,7 +733,6 @@ def generate_dataset(
     from rtg.grasp_net.format import DEFAULT_METRIC_THRESH
     from rtg.parallel import make_executor
     from rtg.sim.camera import intrinsics
-    from rtg.sim.config import CameraConfig
 
     if not isinstance(config, GenerateConfig):
         raise ConfigError(f"generate_dataset: expected a GenerateConfig, found {type(config).__name__}")
