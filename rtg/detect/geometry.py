@@ -15,11 +15,23 @@ import numpy as np
 from rtg.errors import DetectionError, InputError
 
 __all__ = [
+    "PLANE_THRESHOLD_M",
+    "RANSAC_ITERATIONS",
+    "RANSAC_SAMPLES",
     "Plane",
     "check_rgb",
     "fit_table_plane",
     "surface_normals",
 ]
+
+PLANE_THRESHOLD_M: float = 0.005
+"""Default inlier distance of the table-plane fit, metres (:func:`fit_table_plane`, discovery)."""
+
+RANSAC_ITERATIONS: int = 128
+"""Default number of RANSAC hypotheses of the table-plane fit."""
+
+RANSAC_SAMPLES: int = 4000
+"""Default largest number of points that take part in the table-plane fit."""
 
 
 @dataclass(frozen=True)
@@ -91,9 +103,9 @@ def fit_table_plane(
     points: np.ndarray,
     rng: np.random.Generator,
     *,
-    threshold_m: float = 0.005,
-    iterations: int = 128,
-    max_samples: int = 4000,
+    threshold_m: float = PLANE_THRESHOLD_M,
+    iterations: int = RANSAC_ITERATIONS,
+    max_samples: int = RANSAC_SAMPLES,
     refine_steps: int = 3,
 ) -> Plane:
     """Fit the dominant plane robustly: RANSAC on a random subset, then least-squares refinement.
