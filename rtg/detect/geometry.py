@@ -24,15 +24,6 @@ __all__ = [
     "surface_normals",
 ]
 
-PLANE_THRESHOLD_M: float = 0.005
-"""Default inlier distance of the table-plane fit, metres (:func:`fit_table_plane`, discovery)."""
-
-RANSAC_ITERATIONS: int = 128
-"""Default number of RANSAC hypotheses of the table-plane fit."""
-
-RANSAC_SAMPLES: int = 4000
-"""Default largest number of points that take part in the table-plane fit."""
-
 
 @dataclass(frozen=True)
 class Plane:
@@ -97,6 +88,16 @@ def _plane_from_svd(points: np.ndarray) -> tuple[np.ndarray, float]:
     _, _, vt = np.linalg.svd(points - centroid, full_matrices=False)
     n = vt[-1]
     return n, float(-n @ centroid)
+
+
+PLANE_THRESHOLD_M: float = 0.005
+"""Default inlier distance of the table-plane fit, metres (:func:`fit_table_plane`, discovery)."""
+
+RANSAC_ITERATIONS: int = 128
+"""Default number of RANSAC hypotheses of the table-plane fit."""
+
+RANSAC_SAMPLES: int = 4000
+"""Default largest number of points that take part in the table-plane fit."""
 
 
 def fit_table_plane(
