@@ -6,7 +6,7 @@ Figures (all measured in one process, best of ``repeats`` timings, after a warm-
   layer shape, 2·B·64·64·25·32² FLOPs), the most this CPU does with PyTorch.
 * per model: ``flops_per_grasp`` (conv + fc multiply-adds × 2), inference ``grasps_per_s`` and its
   ``inference_gflops`` / ``inference_ratio`` to the limit; training ``samples_per_s`` (forward, backward,
-  SGD step at batch 64; counted as 3× forward FLOPs) and ``train_ratio``.
+  SGD step at ``train_batch``; counted as 3× forward FLOPs) and ``train_ratio``.
 * ``lrn``: fast LRN vs ``torch.nn.functional.local_response_norm`` on a (batch, 64, 32, 32) activation,
   forward and forward+backward, ``speedup`` = torch time / fast time.
 """
@@ -22,6 +22,7 @@ import torch.nn.functional as F
 
 from rtg.errors import ConfigError
 from rtg.grasp_net.models import ARCHITECTURES, FastLRN, build_model, model_flops
+from rtg.grasp_net.train import TrainConfig
 
 __all__ = ["bench_net"]
 
@@ -41,7 +42,7 @@ def bench_net(
     archs: Sequence[str] = ("gqcnn-2.0", "gqcnn-cpu"),
     threads: int = 2,
     infer_batch: int = 256,
-    train_batch: int = 64,
+    train_batch: int = TrainConfig.batch_size,
     train_steps: int = 5,
     repeats: int = 5,
     seed: int = 0,
@@ -52,7 +53,7 @@ def bench_net(
         archs: registered architecture names (:data:`rtg.grasp_net.models.ARCHITECTURES`).
         threads: ``torch.set_num_threads`` for the run (restored afterwards).
         infer_batch: grasps per inference call.
-        train_batch: samples per SGD step.
+        train_batch: samples per SGD step (the training recipe's, :attr:`TrainConfig.batch_size`).
         train_steps: SGD steps per timing.
         repeats: timings per figure (the best is kept).
         seed: torch seed for weights and inputs.
