@@ -243,9 +243,10 @@ class ConstraintCost(Cost):
         weight: w > 0.
         index: first state index of the constrained 3-vector (0: position, 3: velocity for [x, ẋ]).
         gauss_newton: keep only w ∇d∇dᵀ in the Hessian (positive semi-definite).
+        margin: clearance the subclass's :meth:`distance` subtracts, metres.
     """
 
-    def __init__(self, weight: float, index: int = 0, gauss_newton: bool = True) -> None:
+    def __init__(self, weight: float, index: int = 0, gauss_newton: bool = True, margin: float = 0.0) -> None:
         if not (np.isfinite(weight) and weight > 0):
             raise TrajectoryError(f"{type(self).__name__} weight: expected a finite value > 0, found {weight}")
         if index < 0:
@@ -253,6 +254,7 @@ class ConstraintCost(Cost):
         self.weight = float(weight)
         self.index = int(index)
         self.gauss_newton = bool(gauss_newton)
+        self.margin = float(margin)
 
     @abstractmethod
     def distance(self, P: np.ndarray) -> np.ndarray:
@@ -261,8 +263,6 @@ class ConstraintCost(Cost):
     @abstractmethod
     def _geometry(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For P (N, 3): d (N, m), ∇d (N, m, 3), ∇²d (N, m, 3, 3)."""
-
-    margin: float = 0.0
 
     def violation(self, P: np.ndarray) -> np.ndarray:
         """Penetration of the constraint itself (margin not counted), metres: (..., m), 0 where it holds."""
@@ -336,7 +336,7 @@ class HalfSpaceCost(ConstraintCost):
         index: int = 0,
         gauss_newton: bool = True,
     ) -> None:
-        super().__init__(weight, index, gauss_newton)
+        super().__init__(weight, index, gauss_newton, margin)
         n = _points("HalfSpaceCost normals", normals)
         norms = np.linalg.norm(n, axis=1, keepdims=True)
         if np.any(norms < 1e-12):
@@ -345,7 +345,6 @@ class HalfSpaceCost(ConstraintCost):
         self.offsets = np.asarray(offsets, dtype=np.float64).reshape(-1)
         if self.offsets.shape != (n.shape[0],) or not np.all(np.isfinite(self.offsets)):
             raise TrajectoryError(f"HalfSpaceCost offsets: expected ({n.shape[0]},) finite, found {self.offsets.shape}")
-        self.margin = float(margin)
 
     def distance(self, P: np.ndarray) -> np.ndarray:
         return P @ self.normals.T - self.offsets - self.margin
@@ -390,14 +389,13 @@ class SphereObstacleCost(ConstraintCost):
         index: int = 0,
         gauss_newton: bool = True,
     ) -> None:
-        super().__init__(weight, index, gauss_newton)
+        super().__init__(weight, index, gauss_newton, margin)
         self.centres = _points("SphereObstacleCost centres", centres)
         self.radii = np.asarray(radii, dtype=np.float64).reshape(-1)
         if self.radii.shape != (self.centres.shape[0],) or np.any(~(self.radii > 0)):
             raise TrajectoryError(
                 f"SphereObstacleCost radii: expected ({self.centres.shape[0]},) values > 0, found {self.radii}"
             )
-        self.margin = float(margin)
 
     def distance(self, P: np.ndarray) -> np.ndarray:
         return np.linalg.norm(P[..., None, :] - self.centres, axis=-1) - self.radii - self.margin
@@ -427,14 +425,13 @@ class BoxObstacleCost(ConstraintCost):
         index: int = 0,
         gauss_newton: bool = True,
     ) -> None:
-        super().__init__(weight, index, gauss_newton)
+        super().__init__(weight, index, gauss_newton, margin)
         lo = _points("BoxObstacleCost lo", lo)
         hi = _points("BoxObstacleCost hi", hi, lo.shape[0])
         if np.any(hi <= lo):
             raise TrajectoryError("BoxObstacleCost: expected lo < hi on every axis of every box")
         self.centre = 0.5 * (lo + hi)
         self.half = 0.5 * (hi - lo)
-        self.margin = float(margin)
 
     def distance(self, P: np.ndarray) -> np.ndarray:
         q = np.abs(P[..., None, :] - self.centre) - self.half
@@ -474,7 +471,6 @@ class SpeedLimitCost(ConstraintCost):
         if not (np.isfinite(v_max) and v_max > 0):
             raise TrajectoryError(f"SpeedLimitCost v_max: expected a finite value > 0, found {v_max}")
         self.v_max = float(v_max)
-        self.margin = 0.0
 
     def distance(self, P: np.ndarray) -> np.ndarray:
         return (self.v_max - np.linalg.norm(P, axis=-1))[..., None]

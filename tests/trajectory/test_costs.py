@@ -6,15 +6,7 @@ import numpy as np
 import pytest
 
 from rtg.errors import TrajectoryError
-from rtg.trajectory import (
-    BoxObstacleCost,
-    QuadraticCost,
-    SpeedLimitCost,
-    SphereObstacleCost,
-    SumCost,
-    table_cost,
-    workspace_cost,
-)
+from rtg.trajectory import costs
 
 T, NX, NU = 4, 6, 3
 
@@ -39,20 +31,20 @@ def _terms(gauss_newton: bool) -> dict[str, object]:
     rngq = np.random.default_rng(5)
     M = rngq.normal(size=(T, NX, NX))
     return {
-        "quadratic": QuadraticCost(
+        "quadratic": costs.QuadraticCost(
             M @ np.swapaxes(M, 1, 2),
             np.diag([0.1, 0.2, 0.3]),
             5.0 * np.eye(NX),
             x_ref=rngq.normal(size=(T + 1, NX)),
             u_ref=rngq.normal(size=NU),
         ),
-        "table": table_cost(0.40, margin=0.03, weight=50.0),
-        "workspace": workspace_cost([0.35, 0.35, 0.0], [0.65, 0.65, 1.0], weight=30.0),
-        "spheres": SphereObstacleCost([[0.5, 0.5, 0.42], [0.4, 0.6, 0.45]], [0.1, 0.08], weight=20.0, margin=0.01,
-                                      gauss_newton=gauss_newton),
-        "boxes": BoxObstacleCost([[0.45, 0.45, 0.38]], [[0.6, 0.55, 0.47]], weight=40.0, margin=0.02,
-                                 gauss_newton=gauss_newton),
-        "speed": SpeedLimitCost(1.0, weight=10.0, gauss_newton=gauss_newton),
+        "table": costs.table_cost(0.40, margin=0.03, weight=50.0),
+        "workspace": costs.workspace_cost([0.35, 0.35, 0.0], [0.65, 0.65, 1.0], weight=30.0),
+        "spheres": costs.SphereObstacleCost([[0.5, 0.5, 0.42], [0.4, 0.6, 0.45]], [0.1, 0.08], weight=20.0, margin=0.01,
+                                            gauss_newton=gauss_newton),
+        "boxes": costs.BoxObstacleCost([[0.45, 0.45, 0.38]], [[0.6, 0.55, 0.47]], weight=40.0, margin=0.02,
+                                       gauss_newton=gauss_newton),
+        "speed": costs.SpeedLimitCost(1.0, weight=10.0, gauss_newton=gauss_newton),
     }
 
 
@@ -113,7 +105,7 @@ def test_gauss_newton_hessian_is_psd_and_gradient_exact(name: str, rng: np.rando
 
 def test_sum_and_batched_values(rng: np.random.Generator) -> None:
     terms = list(_terms(True).values())
-    total = SumCost(terms)
+    total = costs.SumCost(terms)
     X, U = _trajectory(rng)
     assert total.value(X, U) == pytest.approx(sum(t.value(X, U) for t in terms), rel=1e-12)
     chained = terms[0] + terms[1] + terms[2]
@@ -128,7 +120,7 @@ def test_sum_and_batched_values(rng: np.random.Generator) -> None:
 
 def test_quadratic_cost_closed_form() -> None:
     Q, R, Qf = 2.0 * np.eye(2), 3.0 * np.eye(1), 5.0 * np.eye(2)
-    c = QuadraticCost(Q, R, Qf, x_ref=np.array([1.0, 0.0]))
+    c = costs.QuadraticCost(Q, R, Qf, x_ref=np.array([1.0, 0.0]))
     X = np.array([[1.0, 1.0], [2.0, 0.0], [0.0, 0.0]])
     U = np.array([[1.0], [2.0]])
     # ½(2·1 + 2·1) + ½(3·1 + 3·4) + ½·5·1
@@ -136,7 +128,7 @@ def test_quadratic_cost_closed_form() -> None:
 
 
 def test_violation_ignores_margin() -> None:
-    s = SphereObstacleCost([[0.0, 0.0, 0.0]], [0.1], margin=0.05)
+    s = costs.SphereObstacleCost([[0.0, 0.0, 0.0]], [0.1], margin=0.05)
     assert s.violation(np.array([[0.12, 0.0, 0.0]]))[0, 0] == 0.0  # inside the margin, outside the sphere
     assert s.violation(np.array([[0.07, 0.0, 0.0]]))[0, 0] == pytest.approx(0.03)
     assert s.value(np.array([[0.12, 0.0, 0.0]]), np.zeros((0, 3))) > 0.0  # but the margin is penalised
@@ -144,16 +136,16 @@ def test_violation_ignores_margin() -> None:
 
 def test_bad_cost_input() -> None:
     with pytest.raises(TrajectoryError, match="QuadraticCost Q"):
-        QuadraticCost(np.eye(3), np.eye(1), np.eye(2))
+        costs.QuadraticCost(np.eye(3), np.eye(1), np.eye(2))
     with pytest.raises(TrajectoryError, match="x_ref"):
-        QuadraticCost(np.eye(2), np.eye(1), np.eye(2), x_ref=np.zeros(3))
+        costs.QuadraticCost(np.eye(2), np.eye(1), np.eye(2), x_ref=np.zeros(3))
     with pytest.raises(TrajectoryError, match="NaN"):
-        QuadraticCost(np.eye(2) * np.nan, np.eye(1), np.eye(2))
+        costs.QuadraticCost(np.eye(2) * np.nan, np.eye(1), np.eye(2))
     with pytest.raises(TrajectoryError, match="radii"):
-        SphereObstacleCost([[0, 0, 0]], [-1.0])
+        costs.SphereObstacleCost([[0, 0, 0]], [-1.0])
     with pytest.raises(TrajectoryError, match="lo < hi"):
-        BoxObstacleCost([[0, 0, 0]], [[1, -1, 1]])
+        costs.BoxObstacleCost([[0, 0, 0]], [[1, -1, 1]])
     with pytest.raises(TrajectoryError, match="weight"):
-        table_cost(0.4, weight=0.0)
+        costs.table_cost(0.4, weight=0.0)
     with pytest.raises(TrajectoryError):
-        QuadraticCost(np.eye(2), np.eye(1), np.eye(2)).value(np.zeros((3, 2)), np.zeros((3, 1)))
+        costs.QuadraticCost(np.eye(2), np.eye(1), np.eye(2)).value(np.zeros((3, 2)), np.zeros((3, 1)))
