@@ -103,8 +103,16 @@ class Camera:
         """(3,) camera centre in the world frame, metres."""
         return self.T_world_cam[:3, 3].copy()
 
-    def render(self, client, *, light_direction: tuple[float, float, float] = (0.3, -0.4, 1.0)) -> Frame:
+    def render(self, client, *, light_direction: tuple[float, float, float] = (0.3, -0.4, 1.0),
+               shadow: bool = False, light: dict | None = None) -> Frame:
         """Render the scene of ``client`` (a PyBullet BulletClient) from this camera.
+
+        Args:
+            client: the world's BulletClient.
+            light_direction: (3,) direction towards the light, world frame.
+            shadow: cast shadows (TinyRenderer's shadow map).
+            light: optional extra lighting keywords of ``getCameraImage`` (``lightAmbientCoeff``,
+                ``lightDiffuseCoeff``, ``lightSpecularCoeff``, ``lightColor``, ``lightDistance``).
 
         Returns:
             A :class:`Frame` with noiseless depth; see :meth:`add_noise`.
@@ -120,8 +128,9 @@ class Camera:
                 projectionMatrix=self._proj,
                 renderer=pb.ER_TINY_RENDERER,
                 lightDirection=list(light_direction),
-                shadow=0,
+                shadow=int(bool(shadow)),
                 flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                **(light or {}),
             )
         except pb.error as exc:  # pragma: no cover - PyBullet-level failure
             raise SimulationError(f"PyBullet getCameraImage failed: {exc}") from exc

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rtg.sim.config import TABLE_CENTER_XY, TABLE_EXTENT
+
 __all__ = ["ObjectInfo", "Observation"]
 
 
@@ -53,6 +55,13 @@ class Observation:
         T_world_cam: (4, 4) float64 camera-to-world transform; camera frame is OpenCV (x right, y down, z forward).
         objects: the objects in the scene, ``objects[i].id == i``.
         table_height: world z of the table top, metres.
+        table_center_xy: (x, y) world centre of the table top, metres.
+        table_extent: (x, y) half extents of the table top (axis-aligned in the world), metres.
+        conditions: what the scene drew, for benchmarks to break results down: ``scene`` (kind),
+            ``camera_tilt_deg``, ``camera_distance`` (m), ``camera_azimuth_deg``, ``fy`` (px), ``noise``
+            (bool: the depth went through the sensor model), ``robot_in_view`` (bool: at least 0.5 % of the
+            pixels show the robot), ``robot_pixels``, ``robot_posed`` (the arm was posed over the table),
+            ``table_height`` (m), ``distractors`` (count).
     """
 
     rgb: np.ndarray
@@ -62,6 +71,9 @@ class Observation:
     T_world_cam: np.ndarray
     objects: list[ObjectInfo] = field(default_factory=list)
     table_height: float = 0.0
+    table_center_xy: tuple[float, float] = TABLE_CENTER_XY
+    table_extent: tuple[float, float] = TABLE_EXTENT
+    conditions: dict = field(default_factory=dict)
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -1,5 +1,10 @@
 """The simulated tabletop: floor, table, a Franka Panda, objects, and an RGB-D camera.
 
+Two scene kinds (``SimConfig.scene``): ``"tabletop"``, one fixed camera over a large grey table (the shipped
+model's training data), and ``"realistic"``, where each reset draws the camera, the table's size and height,
+the floor's and table's look, furniture off the table, the arm's posture (in view or not) and whether the
+depth goes through the depth-sensor model (:mod:`rtg.sim.sensor`); see :mod:`rtg.sim.realistic`.
+
 Each :class:`World` owns one PyBullet ``BulletClient`` in DIRECT (headless) mode — never the implicit default
 client — so several worlds coexist in one process. :meth:`World.reset` rebuilds the scene from scratch
 (``resetSimulation``), which makes a scene a pure function of its seed: the same seed gives bit-identical
@@ -15,15 +20,12 @@ import numpy as np
 
 from rtg.errors import AssetError, ConfigError, SimulationError
 from rtg.sim.camera import Camera
-from rtg.sim.config import SimConfig
+from rtg.sim.config import TABLE_CENTER_XY, TABLE_EXTENT, SimConfig
 from rtg.sim.robot import PandaRobot
 from rtg.sim.types import ObjectInfo, Observation
 
 __all__ = ["World", "TABLE_EXTENT", "TABLE_CENTER_XY", "LIFT_HEIGHT", "HOLD_STEPS"]
 
-#: Table top half extents (x, y) in metres and its centre in the world xy plane.
-TABLE_EXTENT = (0.40, 0.50)
-TABLE_CENTER_XY = (0.60, 0.0)
 TABLE_RGBA = (0.75, 0.75, 0.75, 1.0)
 FLOOR_RGBA = (0.35, 0.35, 0.38, 1.0)
 #: Grasp check: the object's lowest point at least this far above the table top (m) ...
@@ -34,6 +36,13 @@ HOLD_STEPS = 480
 
 #: A scene whose objects cannot be placed or fall off the table is rebuilt (rng continuing) at most this often.
 MAX_SCENE_ATTEMPTS = 5
+#: Realistic scenes: camera draws per scene attempt, and arm postures tried per camera.
+CAMERA_DRAWS = 40
+POSE_DRAWS = 12
+#: Realistic scenes: the camera keeps at least this far (m) from every part of the robot.
+EYE_CLEARANCE = 0.3
+#: Realistic scenes: the robot counts as in view when it covers at least this fraction of the pixels.
+ROBOT_IN_VIEW_FRACTION = 0.005
 
 
 class _PlacementFailed(Exception):
@@ -82,6 +91,11 @@ class World:
         robot: the :class:`~rtg.sim.robot.PandaRobot` (None when ``config.with_robot`` is False).
         camera: the RGB-D :class:`~rtg.sim.camera.Camera`.
         objects: :class:`ObjectInfo` of the current scene (empty before :meth:`reset`).
+        table_center_xy: (x, y) world centre of the current table top, metres (drawn in realistic scenes).
+        table_extent: (x, y) half extents of the current table top, metres.
+        table_id: body id of the supporting table; furniture_ids: bodies of floor-standing furniture and walls
+            (realistic scenes), none of them objects.
+        conditions: what the current scene drew (see :attr:`rtg.sim.types.Observation.conditions`).
     """
 
     def __init__(self, config: SimConfig | None = None) -> None:
@@ -100,6 +114,16 @@ class World:
         self.object_ids: list[int] = []
         self.table_id = -1
         self.floor_id = -1
+        self.furniture_ids: list[int] = []
+        self.table_center_xy: tuple[float, float] = TABLE_CENTER_XY
+        self.table_extent: tuple[float, float] = TABLE_EXTENT
+        self._table_height = float(self.config.table_height)
+        self.conditions: dict = {}
+        self._surfaces: dict = {}
+        self._look: dict | None = None
+        self._grid: np.ndarray | None = None
+        self._light: tuple[float, float, float] = (0.3, -0.4, 1.0)
+        self._sensor_on = False
         self._seed: int | None = None
         self._asset_of: dict = {}
         #: physics steps since the last reset (settling excluded); callbacks run after each step.
@@ -135,8 +159,8 @@ class World:
 
     @property
     def table_height(self) -> float:
-        """World z of the table top, metres."""
-        return float(self.config.table_height)
+        """World z of the table top, metres (``SimConfig.table_height``; drawn per reset in realistic scenes)."""
+        return self._table_height
 
     @property
     def seed(self) -> int | None:
@@ -189,6 +213,9 @@ class World:
         return self.capture()
 
     def _build_scene(self, rng: np.random.Generator) -> None:
+        if self.config.scene == "realistic":
+            self._build_realistic(rng)
+            return
         c, cfg = self.client, self.config
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
@@ -213,6 +240,178 @@ class World:
         self._asset_of = {}
         self._place_objects(rng)
 
+    def _build_realistic(self, rng: np.random.Generator) -> None:
+        """A realistic scene: drawn table, textured floor, furniture, robot posture, camera and sensor noise."""
+        from rtg.sim import realistic as rl
+
+        c, cfg, rc = self.client, self.config, self.config.realistic
+        c.resetSimulation()
+        c.setGravity(0, 0, -9.81)
+        c.setTimeStep(cfg.time_step)
+        c.setPhysicsEngineParameter(
+            numSolverIterations=cfg.solver_iterations, deterministicOverlappingPairs=1, enableFileCaching=1
+        )
+        self._eye_probe = c.createCollisionShape(c.GEOM_SPHERE, radius=EYE_CLEARANCE)
+        table = rl.draw_table(rng, rc)
+        self._table_height = table.height
+        self.table_center_xy = (float(table.center_xy[0]), float(table.center_xy[1]))
+        self.table_extent = (float(table.extent[0]), float(table.extent[1]))
+        grid = rng.random((256, 256))
+        floor_rgb = rl.FLOOR_COLORS[int(rng.integers(len(rl.FLOOR_COLORS)))]
+        floor_kind = ("carpet", "carpet", "plain", "tiles", "wood")[rl.FLOOR_COLORS.index(floor_rgb)]
+        self.floor_id = rl._compound(c, [((20.0, 20.0, 0.05), (0.0, 0.0, -0.05))], (0.0, 0.0, 0.0))
+        self.table_id = rl.build_table(c, table)
+        c.changeDynamics(self.table_id, -1, lateralFriction=0.8)
+        table_rgb = rl.TABLE_COLORS[int(rng.integers(len(rl.TABLE_COLORS)))]
+        wood = table_rgb in rl.TABLE_COLORS[:2] + rl.TABLE_COLORS[4:5]
+        self._surfaces = {
+            self.floor_id: rl.Surface(floor_rgb, floor_kind, float(rng.uniform(0.3, 0.6)), float(rng.uniform(0, 3.2))),
+            self.table_id: rl.Surface(table_rgb, "wood" if wood else "plain", float(rng.uniform(0.008, 0.03)),
+                                      float(rng.uniform(0, 3.2))),
+        }
+        data = _pybullet_data()
+        self.robot = None
+        self.furniture_ids = []
+        if cfg.with_robot:
+            h = table.height
+            pedestal = self._make_box((0.12, 0.12, h / 2), (-0.02, 0.0, h / 2), (0.2, 0.2, 0.22, 1))
+            self.furniture_ids.append(pedestal)
+            self.robot = PandaRobot(c, f"{data}/franka_panda/panda.urdf", base_position=(0.0, 0.0, h),
+                                    step_fn=self._step_once)
+        (tx, ty), (ex, ey) = table.center_xy, table.extent
+        x0, x1, y0, y1 = cfg.workspace
+        margin = 0.06
+        ws = (max(x0, tx - ex + margin), min(x1, tx + ex - margin),
+              max(y0, ty - ey + margin), min(y1, ty + ey - margin))
+        if not (ws[0] < ws[1] and ws[2] < ws[3]):
+            raise _PlacementFailed(f"the workspace {cfg.workspace} misses the drawn table top")
+        self._asset_of = {}
+        self._place_objects(rng, workspace=ws, settle_budget=cfg.max_settle_steps)
+        boxes = [(np.array(o.aabb_min), np.array(o.aabb_max)) for o in self.objects]
+        centre = (np.mean([0.5 * (lo[:2] + hi[:2]) for lo, hi in boxes], axis=0) if boxes
+                  else np.array([0.5 * (ws[0] + ws[1]), 0.5 * (ws[2] + ws[3])]))
+        top = max([hi[2] for _, hi in boxes], default=table.height)
+        want_robot = bool(rng.random() < rc.robot_in_view) and self.robot is not None
+        posed = False
+        for _ in range(CAMERA_DRAWS):
+            cam_cfg = rl.draw_camera(rng, rc, cfg.camera, centre, table.height)
+            camera = Camera(cam_cfg)
+            if not self._camera_ok(camera, boxes, table.height):
+                continue
+            if self.robot is not None:
+                self.robot.home()
+            posed = want_robot and self._pose_robot_in_view(rng, camera, top)
+            if self._objects_unoccluded(camera) and self._robot_clear_of(camera.position):
+                break
+        else:
+            raise _PlacementFailed(f"no camera draw in {CAMERA_DRAWS} sees every object")
+        self.camera = camera
+        eye = camera.position
+        target = np.asarray(cam_cfg.target)
+        n_furniture = int(rng.integers(rc.distractors[0], rc.distractors[1] + 1))
+        ids, surfaces = rl.build_furniture(c, rng, n_furniture, table, eye, target)
+        self.furniture_ids += ids
+        self._surfaces.update(dict(zip(ids, surfaces)))
+        walls: list[int] = []
+        if rng.random() < rc.walls:
+            walls, wall_surface = rl.build_walls(c, rng, table, eye)
+            self.furniture_ids += walls
+            self._surfaces.update({w: wall_surface for w in walls})
+        az, el = rng.uniform(-math.pi, math.pi), rng.uniform(math.radians(35), math.radians(80))
+        self._light = (math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el))
+        self._look = {
+            "gain": tuple(float(g) for g in rng.uniform(0.85, 1.1) * rng.uniform(0.93, 1.07, 3)),
+            "vignette": float(rng.uniform(0.1, 0.35)),
+            "blur": float(rng.uniform(0.4, 0.9)),
+            "noise": float(rng.uniform(1.0, 3.5)),
+        }
+        self._grid = grid
+        self._sensor_on = bool(rng.random() < rc.noise) and cfg.sensor.enabled
+        self.conditions = {
+            "scene": "realistic",
+            "camera_tilt_deg": float(cam_cfg.tilt_deg),
+            "camera_distance": float(cam_cfg.distance),
+            "camera_azimuth_deg": float(cam_cfg.azimuth_deg),
+            "fy": float(cam_cfg.fy),
+            "noise": self._sensor_on,
+            "robot_posed": bool(posed),
+            "table_height": float(table.height),
+            "table_extent": list(self.table_extent),
+            "distractors": len(ids),
+            "walls": bool(walls),
+        }
+
+    def _robot_clear_of(self, point: np.ndarray) -> bool:
+        """No part of the robot within :data:`EYE_CLEARANCE` metres of ``point`` (3,)."""
+        if self.robot is None:
+            return True
+        near = self.client.getClosestPoints(bodyA=self.robot.body_id, bodyB=-1, distance=0.0,
+                                            collisionShapeB=self._eye_probe,
+                                            collisionShapePositionB=[float(x) for x in point])
+        return not near
+
+    def _camera_ok(self, camera: Camera, boxes: list, table_height: float) -> bool:
+        """The eye is at least :data:`EYE_CLEARANCE` from the robot at home and sees every object's box inside
+        the image (3 % margin)."""
+        from rtg.sim.realistic import objects_in_image
+
+        if not self._robot_clear_of(camera.position):
+            return False
+        margin = 0.03 * camera.config.width
+        return objects_in_image(camera.config, camera.T_world_cam, camera.K, boxes, margin)
+
+    def _objects_unoccluded(self, camera: Camera) -> bool:
+        """Of the rays from the eye to each object's box centre and four points of its top (inset by a quarter),
+        at least two reach an object before anything else (the robot may hide part of an object, not all)."""
+        if not self.objects:
+            return True
+        ends = []
+        for o in self.objects:
+            lo, hi = np.array(o.aabb_min), np.array(o.aabb_max)
+            c = 0.5 * (lo + hi)
+            q = 0.25 * (hi - lo)
+            ends += [c] + [np.array([c[0] + sx * q[0], c[1] + sy * q[1], hi[2]]) for sx in (-1, 1) for sy in (-1, 1)]
+        eye = camera.position.tolist()
+        hits = self.client.rayTestBatch([eye] * len(ends), [e.tolist() for e in ends])
+        obj = set(self.object_ids)
+        seen = np.array([h[0] in obj or h[0] < 0 for h in hits]).reshape(len(self.objects), 5)
+        return bool(np.all(seen.sum(axis=1) >= 2))
+
+    def _pose_robot_in_view(self, rng: np.random.Generator, camera: Camera, top: float) -> bool:
+        """Pose the arm (instantly, no physics) with its gripper 10–30 cm above the objects' tops, pointing down,
+        on the ray of a pixel near an image border; clear of objects and table. Returns whether it worked."""
+        robot = self.robot
+        cfg = camera.config
+        W, H = cfg.width, cfg.height
+        for _ in range(POSE_DRAWS):
+            side = int(rng.integers(4))
+            f = rng.uniform(0.04, 0.25)
+            along = rng.uniform(0.2, 0.8)
+            u, v = [(along * W, (1 - f) * H), (along * W, f * H), (f * W, along * H), ((1 - f) * W, along * H)][side]
+            start, end = camera.pixel_rays(np.array([[u, v]]))
+            z = top + rng.uniform(0.10, 0.30)
+            d = end[0] - start[0]
+            if abs(d[2]) < 1e-6 or (z - start[0][2]) / d[2] <= 0:
+                continue
+            p = start[0] + d * (z - start[0][2]) / d[2]
+            if not 0.30 <= math.hypot(p[0], p[1]) <= 0.78 or np.linalg.norm(p - start[0]) < 0.25:
+                continue
+            yaw = rng.uniform(-math.pi, math.pi)
+            quat = self.client.getQuaternionFromEuler([math.pi, 0.0, float(yaw)])
+            q = robot.ik(p, quat)
+            reached, _ = robot.forward(q)
+            if np.linalg.norm(reached - p) > 0.01:
+                continue
+            robot.set_joints(q[:7])
+            clear = all(
+                not self.client.getClosestPoints(robot.body_id, b, 0.02)
+                for b in [self.table_id, *self.object_ids]
+            )
+            if clear:
+                return True
+            robot.home()
+        return False
+
     def _make_box(self, half: Sequence[float], pos: Sequence[float], rgba: Sequence[float]) -> int:
         c = self.client
         col = c.createCollisionShape(c.GEOM_BOX, halfExtents=list(half))
@@ -229,14 +428,16 @@ class World:
         idx = rng.choice(len(self._assets), size=cfg.num_objects, replace=len(self._assets) < cfg.num_objects)
         return [self._assets[i] for i in idx]
 
-    def _place_objects(self, rng: np.random.Generator) -> None:
+    def _place_objects(self, rng: np.random.Generator, workspace: tuple[float, float, float, float] | None = None,
+                       settle_budget: int | None = None) -> None:
         from rtg.colors import COLOR_NAMES, PALETTE
 
         c, cfg = self.client, self.config
+        table_height = self._table_height
         assets = self._choose_assets(rng)
         colors = [COLOR_NAMES[i % len(COLOR_NAMES)] for i in rng.permutation(max(len(COLOR_NAMES), len(assets)))]
         self.objects, self.object_ids = [], []
-        x0, x1, y0, y1 = cfg.workspace
+        x0, x1, y0, y1 = cfg.workspace if workspace is None else workspace
         placed: list[tuple[float, float, float]] = []
         bodies = []
         for k, asset in enumerate(assets):
@@ -247,7 +448,7 @@ class World:
                 if all(math.hypot(x - px, y - py) > radius + pr + cfg.min_separation for px, py, pr in placed):
                     break
             else:
-                raise _PlacementFailed(f"cannot place {len(assets)} objects apart in workspace {cfg.workspace}")
+                raise _PlacementFailed(f"cannot place {len(assets)} objects apart in workspace {(x0, x1, y0, y1)}")
             placed.append((x, y, radius))
             upright = asset.name.startswith("primitives/")
             if upright:
@@ -256,7 +457,7 @@ class World:
             else:
                 q = rng.standard_normal(4)
                 orn = tuple(q / np.linalg.norm(q))
-            z = cfg.table_height + 0.5 * float(np.linalg.norm(extent)) + 0.005
+            z = table_height + 0.5 * float(np.linalg.norm(extent)) + 0.005
             body = self._load_object(asset, [x, y, z], orn)
             rgb = PALETTE[colors[k]]
             for link in range(-1, c.getNumJoints(body)):
@@ -266,11 +467,11 @@ class World:
                 spinningFriction=0.001, rollingFriction=0.0001,
             )
             bodies.append((asset, body, colors[k]))
-        self._settle([b for _, b, _ in bodies])
+        self._settle([b for _, b, _ in bodies], budget=settle_budget)
         self._asset_of = {body: asset for asset, body, _ in bodies}
         for k, (asset, body, color) in enumerate(bodies):
             lo, hi = self.object_aabb(body)
-            if lo[2] < cfg.table_height - 0.02:
+            if lo[2] < table_height - 0.02:
                 raise _PlacementFailed(f"object {asset.name!r} fell off the table while settling")
             self.objects.append(
                 ObjectInfo(
@@ -302,12 +503,19 @@ class World:
         except Exception as exc:  # pybullet.error
             raise AssetError(f"cannot load object asset {asset.name!r} from {asset.urdf}: {exc}") from exc
 
-    def _settle(self, bodies: list[int]) -> None:
-        """Step until the objects rest (linear < 1 mm/s, angular < 0.01 rad/s) or the step budget runs out."""
+    def _settle(self, bodies: list[int], budget: int | None = None) -> None:
+        """Step until the objects rest (linear < 1 mm/s, angular < 0.01 rad/s) or the step budget runs out.
+
+        The tabletop scene checks up to ``max_settle_steps − settle_steps`` times, 24 steps apart (as it always
+        has); ``budget`` instead caps the total number of steps (realistic scenes: ``max_settle_steps``).
+        """
         c, cfg = self.client, self.config
         for _ in range(cfg.settle_steps):
             c.stepSimulation()
-        for _ in range(cfg.max_settle_steps - cfg.settle_steps):
+        checks = cfg.max_settle_steps - cfg.settle_steps
+        if budget is not None:
+            checks = max(0, (budget - cfg.settle_steps) // 24)
+        for _ in range(checks):
             moving = False
             for b in bodies:
                 lin, ang = c.getBaseVelocity(b)
@@ -323,15 +531,44 @@ class World:
     def capture(self) -> Observation:
         """Render the current state: RGB-D, object segmentation, camera model, and the object list."""
         self._check_open()
-        frame = self.camera.render(self.client)
+        realistic = self.config.scene == "realistic"
+        if realistic:
+            frame = self.camera.render(self.client, light_direction=self._light, shadow=True)
+        else:
+            frame = self.camera.render(self.client)
         seg = np.full(frame.body.shape, -1, dtype=np.int32)
         for info in self.objects:
             seg[frame.body == info.body_id] = info.id
-        depth = self.camera.add_noise(frame.depth, self._noise_rng)
+        rgb = frame.rgb
+        if realistic:
+            from rtg.sim.realistic import texture_and_expose
+
+            rgb = texture_and_expose(frame.rgb, frame.body, frame.depth, self.camera.K, self.camera.T_world_cam,
+                                     self._surfaces, self._grid, self._look, self._noise_rng)
+        if realistic and self._sensor_on:
+            depth = self.config.sensor.apply(frame.depth, self.camera.K, self._noise_rng)
+        else:
+            depth = self.camera.add_noise(frame.depth, self._noise_rng)
         return Observation(
-            rgb=frame.rgb, depth=depth, seg=seg, K=self.camera.K.copy(), T_world_cam=self.camera.T_world_cam.copy(),
-            objects=list(self.objects), table_height=self.table_height,
+            rgb=rgb, depth=depth, seg=seg, K=self.camera.K.copy(), T_world_cam=self.camera.T_world_cam.copy(),
+            objects=list(self.objects), table_height=self.table_height, table_center_xy=self.table_center_xy,
+            table_extent=self.table_extent, conditions=self._conditions(frame.body),
         )
+
+    def _conditions(self, body: np.ndarray) -> dict:
+        """This frame's conditions: the scene's draws and whether the robot is in view now."""
+        cam = self.camera.config
+        out = dict(self.conditions) if self.conditions else {
+            "scene": self.config.scene, "camera_tilt_deg": float(cam.tilt_deg), "camera_distance": float(cam.distance),
+            "camera_azimuth_deg": float(cam.azimuth_deg), "fy": float(cam.fy),
+            "noise": bool(cam.depth_noise_std > 0 or cam.depth_noise_scale > 0), "robot_posed": False,
+            "table_height": self.table_height, "table_extent": list(self.table_extent), "distractors": 0,
+            "walls": False,
+        }
+        px = int(np.count_nonzero(body == self.robot.body_id)) if self.robot is not None else 0
+        out["robot_pixels"] = px
+        out["robot_in_view"] = px >= ROBOT_IN_VIEW_FRACTION * body.size
+        return out
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` steps of ``config.time_step``."""
