@@ -8,7 +8,10 @@ JSON keys (``--json PATH``): ``config``; ``results`` with one entry per variant 
 ``boundary_f`` (OSD/OCID protocol), ``false_positives``, ``ms_per_image`` and ``ms_per_object`` (process CPU
 time of ``discover``, one OpenCV thread), ``wall_ms_per_image``, counts and the first failures;
 ``grabcut_gain_mean_iou`` / ``grabcut_gain_mean_gt_iou`` (grabcut minus depth_seed); ``skipped_seeds``
-(scene seeds the World could not build); ``scenes`` (seed, objects, colours of each scene).
+(scene seeds the World could not build); ``scenes`` (seed, objects, colours of each scene; with
+``--scene realistic`` also its drawn ``conditions`` and ``bins``); with ``--scene realistic``, ``breakdown``:
+per variant, per condition (``camera_tilt`` 0-20/20-40/40-60 degrees, ``noise`` on/off, ``robot_in_view``
+yes/no), the preferred-object rate, mean IoU, recall, false positives, exceptions and counts.
 """
 
 from __future__ import annotations
@@ -32,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--depth-noise", type=float, default=0.0, metavar="M",
                         help="Gaussian depth noise of the camera, metres (default 0: exact rendered depth)")
     parser.add_argument("--no-depth-only", action="store_true", help="skip the depth-only (no rgb) variant")
+    from rtg.sim.config import SCENES
+
+    parser.add_argument("--scene", default=SCENES[0], choices=SCENES,
+                        help=f"simulated scene kind (default {SCENES[0]}; realistic adds the per-condition breakdown)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json_argument(parser)
 
@@ -47,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         max_objects=args.max_objects,
         depth_only=not args.no_depth_only,
         depth_noise_std=args.depth_noise,
+        scene=args.scene,
     )
     report = run_detect_benchmark(cfg, progress=not args.no_progress)
     keys = ("preferred_discovery_rate", "mean_iou", "mean_gt_iou", "overlap_f", "boundary_f", "ms_per_image",

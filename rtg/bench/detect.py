@@ -18,6 +18,12 @@ asked of depth-only detections; that variant is asked ``largest``/``nearest`` on
 
 Timings are the process CPU time of ``discover`` (OpenCV limited to one thread): ms per image and ms per
 ground-truth object.
+
+With ``scene="realistic"`` (:class:`rtg.sim.config.RealisticSceneConfig`: drawn cameras, tables, floor,
+furniture, the robot in view, the depth-sensor model) the report adds ``breakdown``: the same scores per
+condition of the scene — camera tilt from the table normal (:data:`TILT_BINS`), depth-sensor noise on/off and
+robot in view or not. A detector that raises anything but a ``DetectionError`` is scored as finding nothing and
+counted in ``exceptions`` (the type and message go to ``failures``).
 """
 
 from __future__ import annotations
@@ -32,10 +38,27 @@ from rtg.detect.metrics import boundary_prf, mask_iou, masks_from_labels, match_
 from rtg.detect.query import Query, select
 from rtg.errors import ConfigError, DetectionError, DetectionFailed
 
-__all__ = ["DetectBenchConfig", "run_detect_benchmark", "VARIANTS", "QUERY_KINDS"]
+__all__ = ["DetectBenchConfig", "run_detect_benchmark", "VARIANTS", "QUERY_KINDS", "TILT_BINS", "condition_bins"]
 
 VARIANTS = ("grabcut", "depth_seed", "grabcut_depth_only")
 QUERY_KINDS = ("color", "largest", "nearest")
+#: Camera tilt bins of the realistic scenes' breakdown, degrees from the table normal: [lo, hi).
+TILT_BINS = ((0.0, 20.0), (20.0, 40.0), (40.0, 60.0))
+#: Scores given per condition bin (a subset of a variant's summary).
+BREAKDOWN_KEYS = ("preferred_discovery_rate", "preferred_queries", "mean_iou", "mean_gt_iou", "object_recall_at_iou",
+                  "false_positives", "exceptions", "n_images", "n_objects", "n_detections")
+
+
+def condition_bins(conditions: dict) -> dict[str, str]:
+    """The breakdown bins of one scene from its ``Observation.conditions``: ``camera_tilt`` (``"0-20"``, …,
+    ``"60+"``), ``noise`` (``"on"``/``"off"``) and ``robot_in_view`` (``"yes"``/``"no"``)."""
+    tilt = float(conditions.get("camera_tilt_deg", 0.0))
+    label = next((f"{lo:g}-{hi:g}" for lo, hi in TILT_BINS if lo <= tilt < hi), f"{TILT_BINS[-1][1]:g}+")
+    return {
+        "camera_tilt": label,
+        "noise": "on" if conditions.get("noise") else "off",
+        "robot_in_view": "yes" if conditions.get("robot_in_view") else "no",
+    }
 
 
 @dataclass(frozen=True)
@@ -54,7 +77,10 @@ class DetectBenchConfig:
         depth_only: also run the depth-only variant.
         discovery: the detector's settings (``refine`` is overridden per variant).
         width, height: camera image size, pixels (the focal length scales with the width: 525 px at 640).
-        depth_noise_std: Gaussian depth noise of the simulated camera, metres (0 = the renderer's exact depth).
+        depth_noise_std: Gaussian depth noise of the simulated camera, metres (0 = the renderer's exact depth);
+            in realistic scenes, of the scenes whose depth-sensor model is off.
+        scene: the simulator's scene kind (:data:`rtg.sim.config.SCENES`): ``"tabletop"`` (one camera over a
+            table that fills the view) or ``"realistic"`` (adds the per-condition ``breakdown``).
     """
 
     scenes: int = 100
@@ -70,8 +96,13 @@ class DetectBenchConfig:
     width: int = 640
     height: int = 480
     depth_noise_std: float = 0.0
+    scene: str = "tabletop"
 
     def __post_init__(self) -> None:
+        from rtg.sim.config import SCENES
+
+        if self.scene not in SCENES:
+            raise ConfigError(f"DetectBenchConfig.scene: expected one of {SCENES}, found {self.scene!r}")
         if not isinstance(self.scenes, int) or self.scenes < 1:
             raise ConfigError(f"DetectBenchConfig.scenes: expected an int >= 1, found {self.scenes!r}")
         if not 1 <= self.min_objects <= self.max_objects <= 12:
@@ -104,6 +135,7 @@ class _Acc:
     boundary_f: list[float] = field(default_factory=list)
     f_at_75: list[float] = field(default_factory=list)
     false_pos: int = 0
+    exceptions: int = 0
     pref: dict[str, list[bool]] = field(default_factory=lambda: {k: [] for k in QUERY_KINDS})
     failures: list[dict] = field(default_factory=list)
 
@@ -124,6 +156,7 @@ class _Acc:
             "overlap_f_at_75": mean(self.f_at_75),
             "boundary_f": mean(self.boundary_f),
             "false_positives": self.false_pos,
+            "exceptions": self.exceptions,
             "n_images": self.n_images,
             "n_objects": self.n_objects,
             "n_detections": self.n_pred,
@@ -135,14 +168,15 @@ class _Acc:
 
 
 def _gt_geometry(depth: np.ndarray, K: np.ndarray, masks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Metric visible area (m²) and median 3-D point distance to the camera (m) of each ground-truth mask."""
+    """Metric visible area (m²) and median 3-D point distance to the camera (m) of each ground-truth mask
+    (from its pixels with a depth measurement; the area scaled up by the fraction without)."""
     from rtg.detect.geometry import backproject
 
     pts = backproject(depth, K)
     areas, dists = [], []
     for m in masks:
         p = pts[m]
-        p = p[np.all(np.isfinite(p), axis=1)]
+        p = p[np.all(np.isfinite(p), axis=1) & (p[:, 2] > 0)]  # sensor holes (0) carry no geometry
         z = p[:, 2].astype(np.float64)
         areas.append(float(np.sum(z * z) / (K[0, 0] * K[1, 1]) * (m.sum() / max(len(p), 1))))
         dists.append(float(np.linalg.norm(np.median(p, axis=0))) if len(p) else np.inf)
@@ -235,6 +269,8 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
         "grabcut_depth_only": GrabCutDiscovery(config.discovery.replace(refine=True)),
     }
     accs = {v: _Acc() for v in variants}
+    realistic = config.scene == "realistic"
+    by_bin: dict[tuple[str, str], dict[str, _Acc]] = {}
     worlds: dict[int, World] = {}
     scenes: list[dict] = []
     skipped: list[dict] = []
@@ -243,7 +279,7 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
             rng = np.random.default_rng([config.seed, i])
             n = int(rng.integers(config.min_objects, config.max_objects + 1))
             if n not in worlds:
-                worlds[n] = World(SimConfig(num_objects=n, object_split=config.split, camera=cam))
+                worlds[n] = World(SimConfig(num_objects=n, object_split=config.split, camera=cam, scene=config.scene))
             obs = None
             base = int(rng.integers(0, 2**31 - config.max_attempts))
             for a in range(config.max_attempts):
@@ -260,7 +296,10 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
             areas, dists = _gt_geometry(obs.depth, obs.K, gts)
             kind = QUERY_KINDS[i % len(QUERY_KINDS)]
             scene = {"scene": i, "seed": scene_seed, "num_objects": n, "visible": len(ids)}
-            scenes.append({**scene, "objects": [obs.objects[j].name for j in ids], "colors": colors})
+            bins = condition_bins(obs.conditions) if realistic else {}
+            extra = {"conditions": obs.conditions, "bins": bins} if realistic else {}
+            scenes.append({**scene, "objects": [obs.objects[j].name for j in ids], "colors": colors, **extra})
+            targets = [accs] + [by_bin.setdefault(kv, {v: _Acc() for v in variants}) for kv in bins.items()]
             for v in variants:
                 rgb = obs.rgb if v != "grabcut_depth_only" else None
                 q = (
@@ -276,9 +315,15 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
                 except DetectionError as exc:
                     dets = []
                     accs[v].failures.append({**scene, "reason": f"discover raised: {exc}"})
+                except Exception as exc:  # noqa: BLE001 - a detector bug: scored as a miss, counted, reported
+                    dets = []
+                    for t in targets:
+                        t[v].exceptions += 1
+                    accs[v].failures.append({**scene, "reason": f"discover raised {type(exc).__name__}: {exc}"})
                 cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-                _score(accs[v], dets, gts, cpu, wall, None if q is None else (q[0], q[1]),
-                       -1 if q is None else q[2], config.iou_threshold, scene)
+                for t in targets:
+                    _score(t[v], dets, gts, cpu, wall, None if q is None else (q[0], q[1]),
+                           -1 if q is None else q[2], config.iou_threshold, scene)
     finally:
         for w in worlds.values():
             w.close()
@@ -291,5 +336,12 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
         "skipped_seeds": skipped,
         "scenes": scenes,
     }
+    if realistic:
+        breakdown: dict = {v: {} for v in variants}
+        for (group, label), per_variant in sorted(by_bin.items()):
+            for v, acc in per_variant.items():
+                summary = acc.summary()
+                breakdown[v].setdefault(group, {})[label] = {k: summary[k] for k in BREAKDOWN_KEYS}
+        report["breakdown"] = breakdown
     return report
 

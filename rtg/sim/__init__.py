@@ -1,12 +1,15 @@
 """The PyBullet world every stage runs in: table, Franka Panda, objects, RGB-D camera.
 
-Public names: :class:`World`, :class:`SimConfig`, :class:`CameraConfig`, :class:`Observation`,
-:class:`ObjectInfo`, :class:`PandaRobot`.
+Public names: :class:`World`, :class:`SimConfig`, :class:`CameraConfig`, :class:`RealisticSceneConfig`,
+:class:`DepthSensorModel`, :class:`Observation`, :class:`ObjectInfo`, :class:`PandaRobot`, :data:`SPLITS`,
+:data:`SCENES`.
 """
 
-from rtg.sim.config import SPLITS, CameraConfig, SimConfig
+from rtg.sim.config import SCENES, SPLITS, CameraConfig, RealisticSceneConfig, SimConfig
 from rtg.sim.robot import PandaRobot
+from rtg.sim.sensor import DepthSensorModel
 from rtg.sim.types import ObjectInfo, Observation
 from rtg.sim.world import World
 
-__all__ = ["World", "SimConfig", "CameraConfig", "Observation", "ObjectInfo", "PandaRobot", "SPLITS"]
+__all__ = ["World", "SimConfig", "CameraConfig", "RealisticSceneConfig", "DepthSensorModel", "Observation",
+           "ObjectInfo", "PandaRobot", "SPLITS", "SCENES"]

@@ -22,6 +22,8 @@ __all__ = [
     "Surface",
     "draw_table",
     "build_table",
+    "build_floor",
+    "static_boxes",
     "draw_camera",
     "build_furniture",
     "build_walls",
@@ -29,11 +31,12 @@ __all__ = [
     "objects_in_image",
 ]
 
-#: Table top colours (wood, light wood, white laminate, grey, dark wood, black), linear RGB in [0, 1].
-TABLE_COLORS = ((0.55, 0.38, 0.24), (0.78, 0.62, 0.43), (0.86, 0.85, 0.80), (0.52, 0.52, 0.54),
-                (0.30, 0.22, 0.17), (0.16, 0.16, 0.17))
-#: Floor colours (blue-grey carpet, beige carpet, concrete, wooden floor, dark carpet).
-FLOOR_COLORS = ((0.22, 0.27, 0.33), (0.55, 0.50, 0.42), (0.52, 0.52, 0.50), (0.58, 0.42, 0.28), (0.20, 0.20, 0.22))
+#: Table tops: (colour in [0, 1], pattern): wood, light wood, white laminate, grey, dark wood, black.
+TABLE_LOOKS = (((0.55, 0.38, 0.24), "wood"), ((0.78, 0.62, 0.43), "wood"), ((0.86, 0.85, 0.80), "plain"),
+               ((0.52, 0.52, 0.54), "plain"), ((0.30, 0.22, 0.17), "wood"), ((0.16, 0.16, 0.17), "plain"))
+#: Floors: blue-grey carpet, beige carpet, concrete, tiles, wooden floor, dark carpet.
+FLOOR_LOOKS = (((0.22, 0.27, 0.33), "carpet"), ((0.55, 0.50, 0.42), "carpet"), ((0.52, 0.52, 0.50), "plain"),
+               ((0.70, 0.69, 0.66), "tiles"), ((0.58, 0.42, 0.28), "wood"), ((0.20, 0.20, 0.22), "carpet"))
 #: Furniture colours (white, grey, beige, black, wood, dark blue fabric).
 FURNITURE_COLORS = ((0.85, 0.85, 0.83), (0.45, 0.46, 0.48), (0.70, 0.64, 0.52), (0.12, 0.12, 0.13),
                     (0.55, 0.40, 0.26), (0.18, 0.22, 0.35))
@@ -88,8 +91,8 @@ def draw_table(rng: np.random.Generator, rc: RealisticSceneConfig) -> TableLayou
     return TableLayout(center_xy=(near + hx, cy), extent=(hx, hy), height=h, thickness=thickness, legs=legs)
 
 
-def _compound(client, boxes: Sequence[tuple[Sequence[float], Sequence[float]]], position: Sequence[float],
-              yaw: float = 0.0) -> int:
+def static_boxes(client, boxes: Sequence[tuple[Sequence[float], Sequence[float]]], position: Sequence[float],
+                 yaw: float = 0.0) -> int:
     """One static body of boxes ``(half extents (3,), centre offset (3,))`` at ``position`` turned by ``yaw``."""
     halves = [list(map(float, h)) for h, _ in boxes]
     offsets = [list(map(float, o)) for _, o in boxes]
@@ -115,10 +118,19 @@ def _table_boxes(hx: float, hy: float, h: float, thickness: float, legs: bool) -
     return boxes
 
 
-def build_table(client, t: TableLayout) -> int:
-    """Create the table (top slab and legs, or a solid block) as one static body; returns its id."""
-    return _compound(client, _table_boxes(t.extent[0], t.extent[1], t.height, t.thickness, t.legs),
-                     (t.center_xy[0], t.center_xy[1], 0.0))
+def build_table(client, t: TableLayout, rng: np.random.Generator) -> tuple[int, Surface]:
+    """Create the table (top slab and legs, or a solid block) as one static body; returns its id and look."""
+    body = static_boxes(client, _table_boxes(t.extent[0], t.extent[1], t.height, t.thickness, t.legs),
+                        (t.center_xy[0], t.center_xy[1], 0.0))
+    rgb, kind = TABLE_LOOKS[int(rng.integers(len(TABLE_LOOKS)))]
+    return body, Surface(rgb, kind, float(rng.uniform(0.008, 0.03)), float(rng.uniform(0.0, math.pi)))
+
+
+def build_floor(client, rng: np.random.Generator) -> tuple[int, Surface]:
+    """A 40 m × 40 m floor slab whose top is at z = 0 (in place of ``plane.urdf``'s checker); id and look."""
+    body = static_boxes(client, [((20.0, 20.0, 0.05), (0.0, 0.0, -0.05))], (0.0, 0.0, 0.0))
+    rgb, kind = FLOOR_LOOKS[int(rng.integers(len(FLOOR_LOOKS)))]
+    return body, Surface(rgb, kind, float(rng.uniform(0.3, 0.6)), float(rng.uniform(0.0, math.pi)))
 
 
 def _furniture_boxes(kind: str, rng: np.random.Generator) -> tuple[list, tuple[float, float]]:
@@ -181,7 +193,7 @@ def build_furniture(client, rng: np.random.Generator, n: int, table: TableLayout
             continue
         placed.append((x, y, r))
         yaw = float(rng.uniform(-math.pi, math.pi)) if kind == "chair" else float(rng.normal(0.0, 0.3))
-        ids.append(_compound(client, boxes, (x, y, 0.0), yaw))
+        ids.append(static_boxes(client, boxes, (x, y, 0.0), yaw))
         c = FURNITURE_COLORS[int(rng.integers(len(FURNITURE_COLORS)))]
         kind = "wood" if c == FURNITURE_COLORS[4] else "plain"
         surfaces.append(Surface(c, kind, 0.02, float(rng.uniform(0, math.pi))))
@@ -200,7 +212,7 @@ def build_walls(client, rng: np.random.Generator, table: TableLayout, eye: np.nd
             h[axis] = 0.05
             pos = [cx, cy, 1.3]
             pos[axis] += s * (half + 0.05)
-            ids.append(_compound(client, [(h, (0.0, 0.0, 0.0))], pos))
+            ids.append(static_boxes(client, [(h, (0.0, 0.0, 0.0))], pos))
     c = WALL_COLORS[int(rng.integers(len(WALL_COLORS)))]
     return ids, Surface(c, "plain", 0.5, 0.0)
 
@@ -224,10 +236,10 @@ def objects_in_image(cam: CameraConfig, T_world_cam: np.ndarray, K: np.ndarray,
 
 
 def draw_camera(rng: np.random.Generator, rc: RealisticSceneConfig, base: CameraConfig,
-                target_xy: np.ndarray, table_height: float) -> CameraConfig:
-    """One camera draw: distance, tilt, azimuth and focal length from their ranges, aimed at ``target_xy``
-    (jittered by 3 cm) on the table top; image size, clipping planes and noise from ``base``."""
-    tilt = float(rng.uniform(*rc.tilt_deg))
+                target_xy: np.ndarray, table_height: float, tilt: float | None = None) -> CameraConfig:
+    """One camera draw: distance, tilt (unless given, degrees), azimuth and focal length from their ranges, aimed
+    at ``target_xy`` (jittered by 3 cm) on the table top; image size, clipping planes and noise from ``base``."""
+    tilt = float(rng.uniform(*rc.tilt_deg)) if tilt is None else float(tilt)
     az = float(rng.uniform(*rc.azimuth_deg))
     d = float(rng.uniform(*rc.distance))
     fy = float(rng.uniform(*rc.fy)) * base.width / 640.0

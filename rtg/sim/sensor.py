@@ -7,15 +7,15 @@ one into the other with the artefacts that break tabletop pipelines on real fram
   see have no depth: a band beside every object on the side away from the projector, and a band along the
   image border (stereo cameras lose the first ``f·b/z`` columns). The camera pair is taken as rectified
   (horizontal baseline along the camera's x axis), so a pixel at column u and depth z appears in the second
-  view at column ``u − f·b/z`` and is hidden when a nearer point lands at or beyond that column;
+  view at column ``u − f·b/z`` and is hidden when a pixel to its right lands left of that column there;
 * **occluding contours** — pixels at a depth discontinuity (a disparity jump of more than
   ``edge_disparity`` pixels to a neighbour) are dropped with probability ``edge_dropout``, and of those kept
   a fraction ``flying_fraction`` become *flying pixels* whose depth mixes the fore- and background;
 * **axial noise** growing with depth, σ(z) = ``noise_a`` + ``noise_b``·z² (Gaussian, per pixel);
 * **disparity quantisation** — disparity d = f·b/z is rounded to ``disparity_step`` pixels, so depth comes in
   steps of about z²·step/(f·b); then depth is rounded to ``depth_unit`` (the 1 mm of a 16-bit image);
-* **random holes** — ``hole_patches`` (Poisson mean) elliptic patches per frame and a ``dropout`` fraction of
-  isolated pixels, as on dark or specular surfaces;
+* **random holes** — ``hole_patches`` (Poisson mean) ragged elliptic patches per frame and a ``dropout``
+  fraction of isolated pixels, as on dark or specular surfaces;
 * **range** — depth outside [``min_range``, ``max_range``] is a hole.
 
 Holes hold ``hole_value`` (0, as RealSense and Kinect drivers write). All randomness comes from the ``rng``
@@ -206,14 +206,18 @@ class DepthSensorModel:
             zq = np.full(d.shape, np.inf)
             zq[d > 0] = fb / d[d > 0]
             z[fin] = zq
-        # random holes
-        for _ in range(int(rng.poisson(self.hole_patches))):
-            cx, cy = rng.uniform(0, W), rng.uniform(0, H)
-            a, b = rng.uniform(*self.hole_radius, size=2)
-            ang = rng.uniform(0, 180)
+        # random holes: ellipses, their rims frayed by a coarse random field
+        n_patches = int(rng.poisson(self.hole_patches))
+        if n_patches:
             patch = np.zeros((H, W), np.uint8)
-            cv2.ellipse(patch, (int(cx), int(cy)), (max(1, int(a)), max(1, int(b))), float(ang), 0, 360, 1, -1)
-            hole |= patch.astype(bool)
+            for _ in range(n_patches):
+                cx, cy = rng.uniform(0, W), rng.uniform(0, H)
+                a, b = rng.uniform(*self.hole_radius, size=2)
+                ang = rng.uniform(0, 180)
+                cv2.ellipse(patch, (int(cx), int(cy)), (max(1, int(a)), max(1, int(b))), float(ang), 0, 360, 1, -1)
+            inner = cv2.erode(patch, np.ones((3, 3), np.uint8)).astype(bool)
+            fray = cv2.resize(rng.random((max(1, H // 4), max(1, W // 4))).astype(np.float32), (W, H)) < 0.6
+            hole |= inner | (patch.astype(bool) & fray)
         if self.dropout > 0:
             hole |= rng.random((H, W)) < self.dropout
         if self.depth_unit > 0:

@@ -49,8 +49,10 @@ class Observation:
 
     Attributes:
         rgb: (H, W, 3) uint8 colour image.
-        depth: (H, W) float32, metres along the camera's optical axis (OpenCV z), no noise unless configured.
-        seg: (H, W) int32, the :attr:`ObjectInfo.id` of the object seen at each pixel, −1 for table, robot, floor.
+        depth: (H, W) float32, metres along the camera's optical axis (OpenCV z), no noise unless configured;
+            with the depth-sensor model (realistic scenes, ``conditions["noise"]``) 0 marks pixels without depth.
+        seg: (H, W) int32, the :attr:`ObjectInfo.id` of the object seen at each pixel, −1 for table, robot, floor,
+            furniture and walls (none of them objects).
         K: (3, 3) float64 intrinsics, pixels: [[fx, 0, cx], [0, fy, cy], [0, 0, 1]].
         T_world_cam: (4, 4) float64 camera-to-world transform; camera frame is OpenCV (x right, y down, z forward).
         objects: the objects in the scene, ``objects[i].id == i``.

@@ -39,6 +39,7 @@ MAX_SCENE_ATTEMPTS = 5
 #: Realistic scenes: camera draws per scene attempt, and arm postures tried per camera.
 CAMERA_DRAWS = 40
 POSE_DRAWS = 12
+TILT_TRIES = 8
 #: Realistic scenes: the camera keeps at least this far (m) from every part of the robot.
 EYE_CLEARANCE = 0.3
 #: Realistic scenes: the robot counts as in view when it covers at least this fraction of the pixels.
@@ -257,18 +258,10 @@ class World:
         self.table_center_xy = (float(table.center_xy[0]), float(table.center_xy[1]))
         self.table_extent = (float(table.extent[0]), float(table.extent[1]))
         grid = rng.random((256, 256))
-        floor_rgb = rl.FLOOR_COLORS[int(rng.integers(len(rl.FLOOR_COLORS)))]
-        floor_kind = ("carpet", "carpet", "plain", "tiles", "wood")[rl.FLOOR_COLORS.index(floor_rgb)]
-        self.floor_id = rl._compound(c, [((20.0, 20.0, 0.05), (0.0, 0.0, -0.05))], (0.0, 0.0, 0.0))
-        self.table_id = rl.build_table(c, table)
+        self.floor_id, floor_look = rl.build_floor(c, rng)
+        self.table_id, table_look = rl.build_table(c, table, rng)
         c.changeDynamics(self.table_id, -1, lateralFriction=0.8)
-        table_rgb = rl.TABLE_COLORS[int(rng.integers(len(rl.TABLE_COLORS)))]
-        wood = table_rgb in rl.TABLE_COLORS[:2] + rl.TABLE_COLORS[4:5]
-        self._surfaces = {
-            self.floor_id: rl.Surface(floor_rgb, floor_kind, float(rng.uniform(0.3, 0.6)), float(rng.uniform(0, 3.2))),
-            self.table_id: rl.Surface(table_rgb, "wood" if wood else "plain", float(rng.uniform(0.008, 0.03)),
-                                      float(rng.uniform(0, 3.2))),
-        }
+        self._surfaces = {self.floor_id: floor_look, self.table_id: table_look}
         data = _pybullet_data()
         self.robot = None
         self.furniture_ids = []
@@ -293,16 +286,25 @@ class World:
         top = max([hi[2] for _, hi in boxes], default=table.height)
         want_robot = bool(rng.random() < rc.robot_in_view) and self.robot is not None
         posed = False
-        for _ in range(CAMERA_DRAWS):
-            cam_cfg = rl.draw_camera(rng, rc, cfg.camera, centre, table.height)
+        tilt = 0.0
+        # the tilt is kept for TILT_TRIES draws (so that the tilts a scene ends with stay uniform, not biased to
+        # the views that fit most easily); the first half of the draws also insist on the robot in view or not
+        # as drawn, the second half take what comes
+        for k in range(CAMERA_DRAWS):
+            if k % TILT_TRIES == 0:
+                tilt = float(rng.uniform(*rc.tilt_deg))
+            cam_cfg = rl.draw_camera(rng, rc, cfg.camera, centre, table.height, tilt=tilt)
             camera = Camera(cam_cfg)
             if not self._camera_ok(camera, boxes, table.height):
                 continue
             if self.robot is not None:
                 self.robot.home()
             posed = want_robot and self._pose_robot_in_view(rng, camera, top)
-            if self._objects_unoccluded(camera) and self._robot_clear_of(camera.position):
-                break
+            if not (self._objects_unoccluded(camera) and self._robot_clear_of(camera.position)):
+                continue
+            if k < CAMERA_DRAWS // 2 and self.robot is not None and self._robot_seen(camera) != want_robot:
+                continue
+            break
         else:
             raise _PlacementFailed(f"no camera draw in {CAMERA_DRAWS} sees every object")
         self.camera = camera
@@ -340,6 +342,15 @@ class World:
             "distractors": len(ids),
             "walls": bool(walls),
         }
+
+    def _robot_seen(self, camera: Camera) -> bool:
+        """Whether the robot covers at least :data:`ROBOT_IN_VIEW_FRACTION` of a quarter-size render."""
+        from dataclasses import replace
+
+        c = camera.config
+        small = Camera(replace(c, width=max(8, c.width // 4), height=max(8, c.height // 4), fy=c.fy / 4))
+        body = small.render(self.client).body
+        return bool(np.count_nonzero(body == self.robot.body_id) >= ROBOT_IN_VIEW_FRACTION * body.size)
 
     def _robot_clear_of(self, point: np.ndarray) -> bool:
         """No part of the robot within :data:`EYE_CLEARANCE` metres of ``point`` (3,)."""
