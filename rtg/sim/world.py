@@ -40,6 +40,7 @@ MAX_SCENE_ATTEMPTS = 5
 CAMERA_DRAWS = 40
 POSE_DRAWS = 12
 TILT_TRIES = 8
+POSE_MAX_YAW = 0.6
 #: Realistic scenes: the camera keeps at least this far (m) from every part of the robot.
 EYE_CLEARANCE = 0.3
 #: Realistic scenes: the robot counts as in view when it covers at least this fraction of the pixels.
@@ -389,8 +390,9 @@ class World:
         return bool(np.all(seen.sum(axis=1) >= 2))
 
     def _pose_robot_in_view(self, rng: np.random.Generator, camera: Camera, top: float) -> bool:
-        """Pose the arm (instantly, no physics) with its gripper 10–30 cm above the objects' tops, pointing down,
-        on the ray of a pixel near an image border; clear of objects and table. Returns whether it worked."""
+        """Pose the arm (instantly, no physics) with its gripper 10–30 cm above the objects' tops, pointing down
+        (turned at most :data:`POSE_MAX_YAW` from home about the vertical), on the ray of a pixel near an image
+        border; clear of objects and table. Returns whether it worked."""
         robot = self.robot
         cfg = camera.config
         W, H = cfg.width, cfg.height
@@ -407,7 +409,7 @@ class World:
             p = start[0] + d * (z - start[0][2]) / d[2]
             if not 0.30 <= math.hypot(p[0], p[1]) <= 0.78 or np.linalg.norm(p - start[0]) < 0.25:
                 continue
-            yaw = rng.uniform(-math.pi, math.pi)
+            yaw = rng.uniform(-POSE_MAX_YAW, POSE_MAX_YAW)  # near the home posture's wrist: the reach starts here
             quat = self.client.getQuaternionFromEuler([math.pi, 0.0, float(yaw)])
             q = robot.ik(p, quat)
             reached, _ = robot.forward(q)
