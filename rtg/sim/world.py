@@ -39,7 +39,9 @@ MAX_SCENE_ATTEMPTS = 5
 #: Realistic scenes: camera draws per scene attempt, and arm postures tried per camera.
 CAMERA_DRAWS = 40
 POSE_DRAWS = 12
+#: Realistic scenes: camera draws that keep one drawn tilt before a new tilt is drawn.
 TILT_TRIES = 8
+#: Realistic scenes: a posed gripper turns at most this far (rad) from the home posture about the vertical.
 POSE_MAX_YAW = 0.6
 #: Realistic scenes: the camera keeps at least this far (m) from every part of the robot.
 EYE_CLEARANCE = 0.3
@@ -126,6 +128,7 @@ class World:
         self._grid: np.ndarray | None = None
         self._light: tuple[float, float, float] = (0.3, -0.4, 1.0)
         self._sensor_on = False
+        self._eye_probe = -1
         self._seed: int | None = None
         self._asset_of: dict = {}
         #: physics steps since the last reset (settling excluded); callbacks run after each step.
