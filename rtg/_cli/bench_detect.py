@@ -8,7 +8,10 @@ JSON keys (``--json PATH``): ``config``; ``results`` with one entry per variant 
 ``boundary_f`` (OSD/OCID protocol), ``false_positives``, ``ms_per_image`` and ``ms_per_object`` (process CPU
 time of ``discover``, one OpenCV thread), ``wall_ms_per_image``, counts and the first failures;
 ``grabcut_gain_mean_iou`` / ``grabcut_gain_mean_gt_iou`` (grabcut minus depth_seed); ``skipped_seeds``
-(scene seeds the World could not build); ``scenes`` (seed, objects, colours of each scene).
+(scene seeds the World could not build); ``scenes`` (seed, objects, colours of each scene; with
+``--scene realistic`` also its drawn ``conditions`` and ``bins``); with ``--scene realistic``, ``breakdown``:
+per variant, per condition (``camera_tilt`` 0-20/20-40/40-60 degrees, ``noise`` on/off, ``robot_in_view``
+yes/no), the preferred-object rate, mean IoU, recall, false positives, exceptions and counts.
 """
 
 from __future__ import annotations
@@ -24,13 +27,13 @@ __all__ = ["add_arguments", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rtg.bench.detect import DetectBenchConfig
-    from rtg.sim.config import SPLITS
+    from rtg.sim.config import SCENES, SPLITS
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__.split("\n\n", 1)[1]  # the JSON keys
     add_config_arguments(parser, DetectBenchConfig, {
         "scenes": None, "split": Opt(choices=SPLITS), "seed": None, "min_objects": None, "max_objects": None,
-        "depth_noise_std": Opt("--depth-noise", metavar="M"), "depth_only": None,
+        "depth_noise_std": Opt("--depth-noise", metavar="M"), "depth_only": None, "scene": Opt(choices=SCENES),
     })
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json_argument(parser)

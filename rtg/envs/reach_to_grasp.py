@@ -38,6 +38,7 @@ class ReachToGraspEnv(gym.Env):
         object_split: ``"train"`` / ``"test"`` / ``"primitives"``.
         num_objects: objects on the table (>= 1).
         query: as :class:`rtg.pipeline.EpisodeConfig.query` (default: a random object's colour).
+        scene: the simulator's scene kind (:data:`rtg.sim.config.SCENES`: ``"tabletop"`` or ``"realistic"``).
         planner: the planner's settings (:class:`rtg.planning.PlannerConfig`); only its discovery runs here,
             since the agent chooses the grasp.
         mask_source: ``"detection"`` (GrabCut + query, as the pipeline) or ``"ground_truth"``.
@@ -54,6 +55,7 @@ class ReachToGraspEnv(gym.Env):
         mask_source: str = "detection",
         render_mode: str | None = None,
         planner: PlannerConfig | None = None,
+        scene: str = "tabletop",
     ) -> None:
         from rtg.pipeline import EpisodeConfig
         from rtg.planning import Planner, PlannerConfig
@@ -65,7 +67,7 @@ class ReachToGraspEnv(gym.Env):
             raise ConfigError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         if num_objects < 1:
             raise ConfigError(f"num_objects: expected >= 1, found {num_objects}")
-        sim = SimConfig(num_objects=num_objects, object_split=object_split)
+        sim = SimConfig(num_objects=num_objects, object_split=object_split, scene=scene)
         self.episode_config = EpisodeConfig(query=query, sim=sim,
                                             planner=planner if planner is not None else PlannerConfig())
         self.mask_source = mask_source

@@ -291,13 +291,10 @@ def _world_points(obs, mask: np.ndarray) -> np.ndarray:
 
 def _table_region(obs) -> np.ndarray:
     """Pixels whose back-projection lies over the table top (for ``use_mask=False``: the whole table)."""
-    from rtg.sim.world import TABLE_CENTER_XY, TABLE_EXTENT
-
     valid = np.isfinite(obs.depth) & (obs.depth > 0)
     pw = _world_points(obs, valid)
-    inside = (np.abs(pw[:, 0] - TABLE_CENTER_XY[0]) < TABLE_EXTENT[0]) & (
-        np.abs(pw[:, 1] - TABLE_CENTER_XY[1]) < TABLE_EXTENT[1]
-    )
+    (cx, cy), (ex, ey) = obs.table_center_xy, obs.table_extent
+    inside = (np.abs(pw[:, 0] - cx) < ex) & (np.abs(pw[:, 1] - cy) < ey)
     out = np.zeros(obs.depth.shape, bool)
     out[np.nonzero(valid)] = inside
     return out
