@@ -1,8 +1,9 @@
 """``rtg bench plan``: seconds from files to grasp (``rtg plan``) on 640×480 World scenes.
 
 JSON keys: ``searches`` ({search: median seconds per stage: ``load``, ``validate``, ``discover``, ``select``,
-``search``, ``pose``, ``total``}), ``model_load_seconds`` (torch import + checkpoint load, paid once per
-process), ``grasps_found`` (scenes with a grasp, per search), ``config``.
+``view`` (top-down view only), ``search``, ``pose``, ``total``}), ``model_load_seconds`` (torch import +
+checkpoint load, paid once per process), ``grasps_found`` and ``top_down_views`` (scenes with a grasp, and
+scenes planned in the virtual top-down view, per search), ``config``.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import argparse
 
 from rtg._cli._common import add_json_argument, emit
-from rtg._cli._config_args import add_config_arguments, kwargs_from_args
+from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +19,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.description = __doc__
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    add_config_arguments(parser, run_plan_benchmark, ["scenes", "searches", "budget", "seed"])
+    from rtg.sim.config import SCENES
+
+    add_config_arguments(parser, run_plan_benchmark, {"scenes": None, "searches": None, "budget": None, "seed": None,
+                                                      "scene": Opt(choices=SCENES)})
     add_json_argument(parser)
 
 
