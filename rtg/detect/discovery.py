@@ -36,9 +36,16 @@ from rtg.detect.geometry import (
     check_depth,
     check_intrinsics,
     check_rgb,
-    fit_table_plane,
     surface_normals,
     valid_mask,
+)
+from rtg.detect.table import (
+    TableEstimate,
+    find_supporting_table,
+    foot_pixels,
+    hovering_regions,
+    inside_mask,
+    resting_regions,
 )
 from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionError
@@ -87,6 +94,33 @@ class DiscoveryConfig:
         grabcut_max_side: the ROI is downsampled so that its larger side is at most this many pixels.
         normal_image_height_m: height that maps to 255 in the depth-only GrabCut image (the channel is
             255 · sqrt(h / normal_image_height_m)), metres.
+        max_planes: plane candidates extracted by sequential RANSAC when looking for the supporting table
+            (:mod:`rtg.detect.table`).
+        depth_noise_rel: depth noise of the sensor per square metre of depth, σ(z) = depth_noise_rel · z²
+            (metres); inlier distances grow as ``max(plane_threshold_m, 3 σ(z))`` and the height threshold as
+            ``height_noise_factor`` times the table's own noise scaled with z².
+        normal_tolerance_deg: a table inlier's surface normal lies within this angle of the plane's, degrees.
+        min_table_area_m2: a supporting table shows at least this much visible top, square metres, ...
+        min_table_fraction: ... or covers this fraction of the valid pixels (close-up views).
+        parallel_tolerance_deg: two planes within this angle are parallel (a table over the floor), degrees.
+        rest_tolerance_m: a region touching the image border must have points this close to the table plane
+            (plus the depth noise) next to the table's pixels to count as resting on it, metres.
+        hover_fraction: a region hovers above the table (a robot's fingers) when this fraction of its points
+            have their foot on visible table away from it; hovering regions are not objects (1 = off).
+        extent_margin_m: the table's extent is grown by this much (at the table's median depth) before the
+            footprint test, metres: objects at its far edge hide the table top behind them.
+        fragment_radius_m: a depth part under a quarter of the size of the part it touches merges into it
+            when no pixel of it lies farther than this from its edge (a strip along an occluding contour), and
+            a small colour part lying within this of the region's outline is no object of its own, metres
+            (converted to pixels at the table's median depth).
+        base_view_angle_deg: when the camera sees the table at more than this angle from its normal, the
+            bases of the objects facing it are visible: a colour split of a region that shows its base is kept
+            only if every part shows a base of its own (a label band or a lid is not an object), degrees.
+        flying_pixel_filter: drop pixels whose depth lies between a nearer and a farther 3×3 neighbour by
+            more than the depth-step threshold each way (flying pixels at occluding contours).
+        workspace_px: optional (u, v) polygon, pixels: only objects whose centroid lies inside are kept.
+        workspace_box_m: optional (x_min, y_min, x_max, y_max) box in the table frame
+            (:func:`rtg.detect.table.table_frame`), metres: only objects whose foot centroid lies inside are kept.
     """
 
     seed: int = 0
@@ -117,6 +151,20 @@ class DiscoveryConfig:
     table_background_gap_px: int = 3
     grabcut_max_side: int = 160
     normal_image_height_m: float = 0.15
+    max_planes: int = 6
+    depth_noise_rel: float = 0.0025
+    normal_tolerance_deg: float = 30.0
+    min_table_area_m2: float = 0.04
+    min_table_fraction: float = 0.2
+    parallel_tolerance_deg: float = 10.0
+    rest_tolerance_m: float = 0.025
+    hover_fraction: float = 0.3
+    extent_margin_m: float = 0.05
+    fragment_radius_m: float = 0.007
+    base_view_angle_deg: float = 30.0
+    flying_pixel_filter: bool = True
+    workspace_px: tuple[tuple[float, float], ...] | None = None
+    workspace_box_m: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         positive = (
@@ -186,15 +234,25 @@ class DiscoveryResult:
 
     Attributes:
         detections: the objects, sorted left to right by pixel centroid column.
-        plane: the fitted table plane (None when the table plane could not be fitted).
-        seed_labels: (H, W) int32, candidate region of each pixel before GrabCut (0 = none, 1..R).
-        height: (H, W) float32, metres above the table plane, NaN at holes.
+        plane: the supporting table's plane (None when no table was found).
+        seed_labels: (H, W) int32, candidate region of each pixel before GrabCut (0 = none, 1..R), the
+            regions kept as objects on the table.
+        height: (H, W) float32, metres above the table plane, NaN at holes (all NaN without a table).
+        table: the supporting table (plane, inlier mask, extent, hull); None when none was found.
+        reason: why there is no detection ("no table found: ...", "no object on the table: ..."); None when
+            there are detections.
+        rejected: number of candidate regions above the table plane that were not objects on the table
+            (footprint off the table, entering from the border without resting on it, hovering, outside the
+            workspace).
     """
 
     detections: list[Detection]
     plane: Plane | None
     seed_labels: np.ndarray
     height: np.ndarray
+    table: TableEstimate | None = None
+    reason: str | None = None
+    rejected: int = 0
 
 
 def _as_rng(rng: np.random.Generator | int | None, default_seed: int) -> np.random.Generator:
@@ -211,10 +269,28 @@ def _disk(radius: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
 
-def _bbox(mask: np.ndarray) -> tuple[int, int, int, int]:
+def _bbox(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """(x0, y0, x1, y1) of the mask's pixels (x1, y1 exclusive); None for an empty mask."""
     rows = np.flatnonzero(mask.any(axis=1))
     cols = np.flatnonzero(mask.any(axis=0))
+    if len(rows) == 0 or len(cols) == 0:
+        return None
     return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
+
+
+def _flying_pixels(depth: np.ndarray, valid: np.ndarray, jump_m: float, jump_rel: float) -> np.ndarray:
+    """(H, W) bool: valid pixels with both a nearer and a farther 3×3 neighbour beyond the step threshold.
+
+    Such a pixel lies between two surfaces (a *flying pixel* at an occluding contour, where the sensor mixes
+    foreground and background); a true contour pixel has a big step on one side only.
+    """
+    z = np.where(valid, depth, np.float32(np.nan)).astype(np.float32)
+    k = np.ones((3, 3), np.uint8)
+    zmin = cv2.erode(np.where(valid, z, np.float32(np.inf)), k, borderType=cv2.BORDER_REPLICATE)
+    zmax = cv2.dilate(np.where(valid, z, np.float32(-np.inf)), k, borderType=cv2.BORDER_REPLICATE)
+    thr = np.maximum(jump_m, jump_rel * np.nan_to_num(z, nan=0.0))
+    with np.errstate(invalid="ignore"):
+        return valid & (z - zmin > thr) & (zmax - z > thr)
 
 
 def _fill_nearest(labels: np.ndarray, region: np.ndarray) -> np.ndarray:
@@ -241,6 +317,33 @@ def _merge_small(labels: np.ndarray, region: np.ndarray, min_px: int) -> np.ndar
     for new, i in enumerate(keep, start=1):
         out[labels == i] = new
     return _fill_nearest(out, region)
+
+
+def _view_angle_deg(table: TableEstimate, K: np.ndarray) -> float:
+    """Angle between the table's normal and the ray to the centre of its visible top, degrees."""
+    vs, us = np.nonzero(table.mask)
+    if len(us) == 0:
+        return 0.0
+    ray = np.array([(us.mean() - K[0, 2]) / K[0, 0], (vs.mean() - K[1, 2]) / K[1, 1], 1.0])
+    c = abs(float(ray @ table.plane.normal)) / float(np.linalg.norm(ray))
+    return float(np.degrees(np.arccos(min(1.0, c))))
+
+
+def _merge_enclosed(parts: list[np.ndarray]) -> list[np.ndarray]:
+    """Merge every part that another part encloses in the image (a cup's inside, cut off by its rim)."""
+    if len(parts) < 2:
+        return parts
+    parts = sorted(parts, key=lambda p: -int(p.sum()))
+    out: list[np.ndarray] = []
+    for p in parts:
+        for q in out:
+            closed = cv2.morphologyEx(q.astype(np.uint8), cv2.MORPH_CLOSE, _disk(2)).astype(bool)
+            if not (p & ~ndimage.binary_fill_holes(closed)).any():
+                q |= p
+                break
+        else:
+            out.append(p.copy())
+    return out
 
 
 def _chroma_features(lab: np.ndarray) -> np.ndarray:
@@ -308,9 +411,13 @@ class GrabCutDiscovery:
 
         Raises:
             InputError: wrong type, shape or dtype of an input.
-            DetectionError: too few valid depth pixels to find the table.
+            DetectionError: no supporting table was found (too few valid depth pixels, no plane large enough);
+                its message is :attr:`DiscoveryResult.reason`. An empty table gives ``[]``.
         """
-        return self.run(rgb, depth, K, rng=rng).detections
+        result = self.run(rgb, depth, K, rng=rng)
+        if result.table is None:
+            raise DetectionError(result.reason or "no table found")
+        return result.detections
 
     def run(
         self,
@@ -320,7 +427,13 @@ class GrabCutDiscovery:
         *,
         rng: np.random.Generator | int | None = None,
     ) -> DiscoveryResult:
-        """Like :meth:`discover`, but also returns the table plane, the seed regions and the height map."""
+        """Like :meth:`discover`, but returns the table, the seed regions, the height map and the reason.
+
+        Never raises for the image's content: without a table, ``table`` is None and ``reason`` says why.
+
+        Raises:
+            InputError: wrong type, shape or dtype of an input.
+        """
         depth = check_depth(depth)
         rgb = check_rgb(rgb, depth.shape)
         K = check_intrinsics(K)
@@ -332,26 +445,30 @@ class GrabCutDiscovery:
         self, rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray, rng: np.random.Generator
     ) -> DiscoveryResult:
         cfg = self.config
+        H, W = depth.shape
         valid = valid_mask(depth, cfg.max_depth_m)
         n_valid = int(valid.sum())
+        no_labels = np.zeros((H, W), dtype=np.int32)
         if n_valid < 50:
-            raise DetectionError(
-                f"depth: only {n_valid} of {depth.size} pixels have a valid depth (finite, > 0, "
-                f"< {cfg.max_depth_m} m); cannot find the table"
-            )
+            return DiscoveryResult([], None, no_labels, np.full((H, W), np.nan, np.float32), reason=(
+                f"no table found: only {n_valid} of {depth.size} pixels have a valid depth (finite, > 0, "
+                f"< {cfg.max_depth_m} m)"))
+        flying = None
+        if cfg.flying_pixel_filter:
+            flying = _flying_pixels(depth, valid, cfg.depth_jump_m, cfg.depth_jump_rel)
+            valid &= ~flying
         depth = np.where(valid, depth, np.float32(np.nan))
         points = backproject(depth, K)
-        stride = max(1, int(np.sqrt(n_valid / (4 * cfg.ransac_samples))))
-        sub = points[::stride, ::stride][valid[::stride, ::stride]]
-        plane = fit_table_plane(
-            sub,
-            rng,
-            threshold_m=cfg.plane_threshold_m,
-            iterations=cfg.ransac_iterations,
-            max_samples=cfg.ransac_samples,
-        )
+        table, why = find_supporting_table(points, valid, K, cfg, rng)
+        if table is None:
+            return DiscoveryResult([], None, no_labels, np.full((H, W), np.nan, np.float32), reason=why)
+        plane = table.plane
         height = plane.height(points).astype(np.float32)
-        min_h = max(cfg.min_height_m, cfg.height_noise_factor * plane.rms_m)
+        z = np.nan_to_num(depth, nan=0.0)
+        zt = z[table.mask].astype(np.float64)
+        rt = height[table.mask].astype(np.float64)
+        sigma0 = float(np.sqrt(np.mean(rt**2 / np.maximum(zt, 1e-3) ** 4))) if len(zt) else 0.0
+        min_h = np.maximum(cfg.min_height_m, cfg.height_noise_factor * sigma0 * z * z)
         with np.errstate(invalid="ignore"):
             seed = valid & (height > min_h) & (height < cfg.max_height_m)
         if cfg.hole_bridge_px > 0:  # holes (no depth) inside or at the edge of a region join it
@@ -360,10 +477,20 @@ class GrabCutDiscovery:
         if cfg.open_radius_px > 0:
             seed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.open_radius_px)).astype(bool)
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB) if (rgb is not None and cfg.split_by_color) else None
-        labels = self._regions(seed, depth, lab)
+        zt_med = float(np.median(zt)) if len(zt) else 1.0
+        frag_px = max(1.0, cfg.fragment_radius_m * float(K[0, 0]) / max(zt_med, 1e-3))
+        grounded = None
+        if _view_angle_deg(table, K) > cfg.base_view_angle_deg:
+            with np.errstate(invalid="ignore"):
+                grounded = seed & (height < cfg.rest_tolerance_m + np.maximum(cfg.plane_threshold_m, 3 * sigma0 * z**2))
+        labels = self._regions(seed, depth, lab, grounded, frag_px, flying)
+        labels, rejected = self._on_table(labels, table, points, height, depth, K)
         n_regions = int(labels.max())
         if n_regions == 0:
-            return DiscoveryResult([], plane, labels, height)
+            why = "no object on the table" + (
+                f": {rejected} region(s) above its plane are off the table, hovering or outside the workspace"
+                if rejected else "")
+            return DiscoveryResult([], plane, labels, height, table=table, reason=why, rejected=rejected)
         if cfg.refine:
             if rgb is not None:
                 image = rgb
@@ -384,13 +511,95 @@ class GrabCutDiscovery:
             dets.append(self._describe(m, s, rgb, points, height, valid, K, plane))
         dets.sort(key=lambda d: (d.centroid_px[0], d.centroid_px[1]))
         dets = [_relabel(d, i) for i, d in enumerate(dets)]
-        return DiscoveryResult(dets, plane, labels, height)
+        why = None if dets else "no object on the table: every region was smaller than min_area_px after GrabCut"
+        return DiscoveryResult(dets, plane, labels, height, table=table, reason=why, rejected=rejected)
 
-    def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None) -> np.ndarray:
-        """Candidate regions of the seed mask: (H, W) int32 labels 0 (none) or 1..R."""
+    def _on_table(
+        self,
+        labels: np.ndarray,
+        table: TableEstimate,
+        points: np.ndarray,
+        height: np.ndarray,
+        depth: np.ndarray,
+        K: np.ndarray,
+    ) -> tuple[np.ndarray, int]:
+        """Keep the regions that stand on the table; (labels renumbered 1..n, number dropped).
+
+        A region is kept when at least half of its feet (points projected along the normal onto the plane)
+        fall inside the table's extent grown by ``extent_margin_m``, when it rests on the table if it
+        touches the image border, when it does not hover above visible table, and when it lies in the
+        workspace (if one is set).
+        """
+        cfg = self.config
+        R = int(labels.max())
+        if R == 0:
+            return labels, 0
+        H, W = labels.shape
+        plane = table.plane
+        zt = float(np.median(depth[table.mask])) if table.mask.any() else 1.0
+        margin = int(np.ceil(cfg.extent_margin_m * float(K[0, 0]) / max(zt, 1e-3)))
+        extent = table.extent
+        if margin > 0:
+            extent = cv2.dilate(extent.astype(np.uint8), _disk(min(margin, 4 * max(H, W)))).astype(bool)
+        if cfg.workspace_px is not None:
+            ws = np.zeros((H, W), np.uint8)
+            cv2.fillPoly(ws, [np.round(np.asarray(cfg.workspace_px, np.float64)).astype(np.int32).reshape(-1, 1, 2)], 1)
+            ws = ws.astype(bool)
+        rests = resting_regions(labels, height, table.mask, depth, cfg)
+        hovers = (hovering_regions(labels, points, height, table.mask, plane, K, cfg, fraction=cfg.hover_fraction)
+                  if cfg.hover_fraction < 1 else np.zeros(R + 1, dtype=bool))
+        keep = np.zeros(R + 1, dtype=bool)
+        for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+            if sl is None:
+                continue
+            reg = labels[sl] == i
+            pv = points[sl][reg]
+            pv = pv[np.isfinite(pv).all(axis=1)]
+            if len(pv) == 0:
+                continue
+            if len(pv) > 2000:
+                pv = pv[np.linspace(0, len(pv) - 1, 2000).astype(np.int64)]
+            uv = foot_pixels(pv, plane.normal, plane.offset, K)
+            if np.mean(inside_mask(uv, extent)) < 0.5:
+                continue
+            touches = sl[0].start == 0 or sl[1].start == 0 or sl[0].stop == H or sl[1].stop == W
+            if touches and not rests[i]:
+                continue
+            if hovers[i]:
+                continue
+            if cfg.workspace_px is not None:
+                vs, us = np.nonzero(reg)
+                cu, cv = int(round(us.mean())) + sl[1].start, int(round(vs.mean())) + sl[0].start
+                if not ws[min(cv, H - 1), min(cu, W - 1)]:
+                    continue
+            if cfg.workspace_box_m is not None:
+                T = table.frame
+                f = pv - (pv @ plane.normal + plane.offset)[:, None] * plane.normal[None, :]
+                c = f.mean(axis=0) - T[:3, 3]
+                x, y = float(c @ T[:3, 0]), float(c @ T[:3, 1])
+                x0, y0, x1, y1 = cfg.workspace_box_m
+                if not (x0 <= x <= x1 and y0 <= y <= y1):
+                    continue
+            keep[i] = True
+        new = np.zeros(R + 1, dtype=np.int32)
+        new[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+        return new[labels], int(R - keep.sum())
+
+    def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None,
+                 grounded: np.ndarray | None = None, frag_px: float = 6.0,
+                 flying: np.ndarray | None = None) -> np.ndarray:
+        """Candidate regions of the seed mask: (H, W) int32 labels 0 (none) or 1..R.
+
+        ``grounded``: (H, W) bool pixels at the table's height (see :meth:`_split_color`), or None;
+        ``frag_px``: ``fragment_radius_m`` in pixels; ``flying``: (H, W) bool flying pixels (dropped from the
+        depth, they still cut regions like the far side of a depth step), or None.
+        """
         cfg = self.config
         n, comp, stats, _ = cv2.connectedComponentsWithStats(seed.astype(np.uint8), connectivity=8)
-        cut = self._far_side_of_jumps(depth) & seed
+        cut = self._far_side_of_jumps(depth)
+        if flying is not None:
+            cut |= flying
+        cut &= seed
         out = np.zeros(seed.shape, dtype=np.int32)
         nxt = 1
         for i in range(1, n):
@@ -399,16 +608,19 @@ class GrabCutDiscovery:
             x, y, w, h = stats[i, :4]
             sl = (slice(y, y + h), slice(x, x + w))
             region = comp[sl] == i
-            parts = self._split_depth(region, cut[sl])
+            parts = self._split_depth(region, cut[sl], frag_px)
             pieces: list[np.ndarray] = []
             for p in parts:
                 if lab is not None:
-                    pieces.extend(self._split_color(p, lab[sl], cfg.max_color_splits))
+                    pieces.extend(self._split_color(p, lab[sl], cfg.max_color_splits,
+                                                    None if grounded is None else grounded[sl], frag_px))
                 else:
                     pieces.append(p)
             for p in pieces:
                 # a closed rim (mug, glass, bowl) encloses a low inner bottom: it belongs to the object
                 p = ndimage.binary_fill_holes(p) & (out[sl] == 0)
+                if not p.any():
+                    continue
                 out[sl][p] = nxt
                 nxt += 1
         return out
@@ -428,7 +640,7 @@ class GrabCutDiscovery:
             far[:, :-1] |= -du > thr[:, :-1]
         return far
 
-    def _split_depth(self, region: np.ndarray, cut: np.ndarray) -> list[np.ndarray]:
+    def _split_depth(self, region: np.ndarray, cut: np.ndarray, frag_px: float = 6.0) -> list[np.ndarray]:
         cfg = self.config
         if not cut.any():
             return [region]
@@ -439,9 +651,45 @@ class GrabCutDiscovery:
         total = int(region.sum())
         min_px = max(cfg.min_area_px, int(cfg.min_fragment_fraction * total))
         lbl = _merge_small(lbl.astype(np.int32), region, min_px)
-        return [lbl == k for k in range(1, int(lbl.max()) + 1)]
+        parts = [lbl == k for k in range(1, int(lbl.max()) + 1)]
+        return self._merge_fragments(_merge_enclosed(parts), frag_px)
 
-    def _split_color(self, region: np.ndarray, lab: np.ndarray, depth_left: int) -> list[np.ndarray]:
+    def _merge_fragments(self, parts: list[np.ndarray], frag_px: float) -> list[np.ndarray]:
+        """Merge into its neighbour a depth part that is a sliver of it.
+
+        A part joins the largest part it touches when it is under a quarter of that part's size and thin (no
+        pixel farther than ``frag_px`` from its edge: a strip along an occluding contour).
+        """
+        if len(parts) < 2:
+            return parts
+        parts = sorted(parts, key=lambda p: -int(p.sum()))
+        changed = True
+        while changed and len(parts) > 1:
+            changed = False
+            for j in range(len(parts) - 1, 0, -1):
+                p = parts[j]
+                ring = cv2.dilate(p.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & ~p
+                nbrs = [k for k in range(len(parts)) if k != j and (ring & parts[k]).any()]
+                if not nbrs:
+                    continue
+                k = max(nbrs, key=lambda k: int(parts[k].sum()))
+                if p.sum() >= 0.25 * parts[k].sum():
+                    continue
+                thin = cv2.distanceTransform(np.pad(p, 1).astype(np.uint8), cv2.DIST_L2, 3).max() <= frag_px
+                if thin:
+                    parts[k] = parts[k] | p
+                    del parts[j]
+                    changed = True
+                    break
+        return parts
+
+    def _split_color(self, region: np.ndarray, lab: np.ndarray, depth_left: int,
+                     grounded: np.ndarray | None = None, frag_px: float = 6.0) -> list[np.ndarray]:
+        """Split a region by colour; ``grounded`` (same shape, bool): pixels at the table's height.
+
+        When the region shows its base (some grounded pixels), each colour part must show a base of its own:
+        a label band or a lid on one object is not a second object standing on the table.
+        """
         cfg = self.config
         total = int(region.sum())
         if depth_left <= 0 or total < 2 * cfg.min_area_px:
@@ -467,10 +715,34 @@ class GrabCutDiscovery:
                     nxt += 1
         if nxt <= 2:
             return [region]
+        # a small part lying mostly along the region's outline is an edge artefact (colour and depth images
+        # misregistered, shading at the silhouette), not an object: it goes back to its neighbours
+        edge = cv2.distanceTransform(np.pad(region, 1).astype(np.uint8), cv2.DIST_L2, 3)[1:-1, 1:-1]
+        edge = region & (edge <= frag_px)
+        for k in range(1, nxt):
+            part = labels == k
+            if part.sum() < 0.25 * total and np.mean(edge[part]) > 0.7:
+                labels[part] = 0
+        kept = np.unique(labels[labels > 0])
+        if len(kept) <= 1:
+            return [region]
+        remap = np.zeros(nxt, dtype=np.int32)
+        remap[kept] = np.arange(1, len(kept) + 1, dtype=np.int32)
+        labels = remap[labels]
+        nxt = len(kept) + 1
         labels = _fill_nearest(labels, region)
+        if grounded is not None and int((grounded & region).sum()) >= 3 and not (grounded & ~edge & region).any():
+            # the base shows only along the outline (noise): no evidence either way
+            grounded = None
+        if grounded is not None and int((grounded & region).sum()) >= 3:
+            # stacked parts (a lid, a label band above the object's body) stand on no base of their own
+            for k in range(1, nxt):
+                part = labels == k
+                if int((grounded & part).sum()) < 3:
+                    return [region]
         out: list[np.ndarray] = []
         for k in range(1, nxt):
-            out.extend(self._split_color(labels == k, lab, depth_left - 1))
+            out.extend(self._split_color(labels == k, lab, depth_left - 1, grounded, frag_px))
         return out
 
     def _geometry_image(self, points: np.ndarray, height: np.ndarray) -> np.ndarray:
@@ -523,7 +795,10 @@ class GrabCutDiscovery:
         cfg = self.config
         H, W = labels.shape
         region_full = labels == i
-        x0, y0, x1, y1 = _bbox(region_full)
+        box = _bbox(region_full)
+        if box is None:
+            return region_full
+        x0, y0, x1, y1 = box
         m = max(cfg.margin_px, int(round(cfg.margin_frac * max(x1 - x0, y1 - y0))), cfg.ring_px + 2)
         X0, Y0, X1, Y1 = max(0, x0 - m), max(0, y0 - m), min(W, x1 + m), min(H, y1 + m)
         sl = (slice(Y0, Y1), slice(X0, X1))
@@ -595,6 +870,8 @@ class GrabCutDiscovery:
     ) -> Detection:
         cfg = self.config
         bbox = _bbox(mask)
+        if bbox is None:
+            raise DetectionError("internal: an empty mask cannot be described")
         x0, y0, x1, y1 = bbox
         sl = (slice(y0, y1), slice(x0, x1))
         mask_c = mask[sl]
