@@ -33,11 +33,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Gaussian depth noise of the camera, metres (default 0: exact rendered depth)")
     parser.add_argument("--no-depth-only", action="store_true", help="skip the depth-only (no rgb) variant")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--real", default=None, metavar="DIR",
+                        help="instead: recorded frames in DIR (NAME-color.png, NAME-depth.png in mm, "
+                             "camera_params.json, README with counts by eye), e.g. ../shared/real/tabletop-realsense")
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.bench.detect import DetectBenchConfig, run_detect_benchmark
+    from rtg.bench.detect import DetectBenchConfig, run_detect_benchmark, run_real_frames
+
+    if getattr(args, "real", None):
+        real = run_real_frames(args.real, seed=args.seed)
+        for f in real["frames"]:
+            err = f"  {f['error']}" if f["error"] else ""
+            print(f"{f['frame']}: found {f['found']}, by eye {f['by_eye']}, within {f['within']}, "
+                  f"table {f['table_found']}, {f.get('ms', float('nan')):.0f} ms{err}")
+        print(f"within max(1, 20 %) of the count by eye: {real['within']} of {real['n_frames']}; "
+              f"exceptions: {real['errors']}")
+        if args.json:
+            write_json(real, args.json)
+        return 0
 
     cfg = DetectBenchConfig(
         scenes=args.scenes,

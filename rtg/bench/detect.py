@@ -32,7 +32,7 @@ from rtg.detect.metrics import boundary_prf, mask_iou, masks_from_labels, match_
 from rtg.detect.query import Query, select
 from rtg.errors import ConfigError, DetectionError, DetectionFailed
 
-__all__ = ["DetectBenchConfig", "run_detect_benchmark", "VARIANTS", "QUERY_KINDS"]
+__all__ = ["DetectBenchConfig", "run_detect_benchmark", "run_real_frames", "load_real_frame", "VARIANTS", "QUERY_KINDS"]
 
 VARIANTS = ("grabcut", "depth_seed", "grabcut_depth_only")
 QUERY_KINDS = ("color", "largest", "nearest")
@@ -293,3 +293,98 @@ def run_detect_benchmark(config: DetectBenchConfig, *, progress: bool = True) ->
     }
     return report
 
+
+
+def _by_eye_counts(readme: str) -> dict[str, int]:
+    """Frame name -> objects on the table counted by eye, from a README table row ``| 000000 | ... | 10: ... |``."""
+    import re
+
+    out: dict[str, int] = {}
+    for line in readme.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 3 and re.fullmatch(r"\d{6}", cells[0]):
+            m = re.match(r"(\d+)\s*:", cells[2])
+            if m:
+                out[cells[0]] = int(m.group(1))
+    return out
+
+
+def load_real_frame(folder: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One recorded frame: ``NAME-color.png`` (8-bit), ``NAME-depth.png`` (16-bit millimetres, 0 = none) and the
+    folder's ``camera_params.json`` (``fx``, ``fy`` and ``x_offset``/``y_offset`` or ``cx``/``cy``, pixels).
+
+    Returns:
+        (rgb (H, W, 3) uint8, depth (H, W) float32 metres with NaN holes, K (3, 3) float64).
+
+    Raises:
+        InputError: a file is missing or unreadable.
+    """
+    import json
+    import os
+
+    import cv2
+
+    from rtg.errors import InputError
+
+    color = cv2.imread(os.path.join(folder, f"{name}-color.png"), cv2.IMREAD_COLOR)
+    raw = cv2.imread(os.path.join(folder, f"{name}-depth.png"), cv2.IMREAD_UNCHANGED)
+    if color is None or raw is None or raw.ndim != 2:
+        raise InputError(f"real frame {name}: cannot read {name}-color.png / {name}-depth.png in {folder}")
+    try:
+        with open(os.path.join(folder, "camera_params.json")) as fh:
+            p = json.load(fh)
+        fx, fy = float(p["fx"]), float(p["fy"])
+        cx = float(p.get("x_offset", p.get("cx")))
+        cy = float(p.get("y_offset", p.get("cy")))
+    except (OSError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"real frames: cannot read the intrinsics camera_params.json in {folder}: {exc}") from exc
+    depth = raw.astype(np.float32) / 1000.0
+    depth[raw == 0] = np.nan
+    K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+    return np.ascontiguousarray(color[..., ::-1]), depth, K
+
+
+def run_real_frames(folder: str, *, discovery: DiscoveryConfig | None = None, seed: int = 0) -> dict:
+    """Discovery on recorded RGB-D frames (``NAME-color.png`` / ``NAME-depth.png`` pairs and a README with the
+    number of objects on the table counted by eye, as in ``../shared/real/tabletop-realsense``).
+
+    Returns:
+        ``{"folder", "frames": [{"frame", "found", "by_eye", "within" (|found - by_eye| <= max(1, 20 %)),
+        "table_found", "table_area_m2", "reason", "rejected", "ms" (wall time of ``run``), "error"}],
+        "within": frames within the tolerance, "n_frames", "errors": frames whose ``run`` raised}``.
+    """
+    import glob
+    import os
+
+    import cv2
+
+    cv2.setNumThreads(1)
+    readme = os.path.join(folder, "README.md")
+    eye = _by_eye_counts(open(readme).read()) if os.path.exists(readme) else {}
+    names = sorted(os.path.basename(p)[: -len("-color.png")] for p in glob.glob(os.path.join(folder, "*-color.png")))
+    det = GrabCutDiscovery(discovery)
+    frames = []
+    for name in names:
+        rgb, depth, K = load_real_frame(folder, name)
+        row: dict = {"frame": name, "by_eye": eye.get(name)}
+        t = time.perf_counter()
+        try:
+            r = det.run(rgb, depth, K, rng=seed)
+        except Exception as exc:  # noqa: BLE001 - the benchmark reports any exception as a failure
+            row.update(found=None, within=False, table_found=False, error=f"{type(exc).__name__}: {exc}")
+            frames.append(row)
+            continue
+        row["ms"] = 1000.0 * (time.perf_counter() - t)
+        n = len(r.detections)
+        by_eye = row["by_eye"]
+        row.update(found=n, table_found=r.table is not None, reason=r.reason, rejected=r.rejected, error=None,
+                   table_area_m2=None if r.table is None else r.table.area_m2,
+                   within=None if by_eye is None else abs(n - by_eye) <= max(1, int(0.2 * by_eye)))
+        frames.append(row)
+    return {
+        "folder": folder,
+        "frames": frames,
+        "within": sum(1 for f in frames if f.get("within")),
+        "n_frames": len(frames),
+        "errors": sum(1 for f in frames if f.get("error")),
+    }
