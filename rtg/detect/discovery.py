@@ -329,16 +329,25 @@ def _view_angle_deg(table: TableEstimate, K: np.ndarray) -> float:
     return float(np.degrees(np.arccos(min(1.0, c))))
 
 
-def _merge_enclosed(parts: list[np.ndarray]) -> list[np.ndarray]:
-    """Merge every part that another part encloses in the image (a cup's inside, cut off by its rim)."""
+def _merge_enclosed(parts: list[np.ndarray], depth: np.ndarray | None = None) -> list[np.ndarray]:
+    """Merge every part that another part encloses in the image and that lies behind it (a cup's inside,
+    cut off by its rim); ``depth``: (h, w) float metres of the same crop (None: no depth condition)."""
     if len(parts) < 2:
         return parts
     parts = sorted(parts, key=lambda p: -int(p.sum()))
+
+    def zmed(m: np.ndarray) -> float:
+        if depth is None:
+            return 0.0
+        z = depth[m]
+        z = z[np.isfinite(z)]
+        return float(np.median(z)) if len(z) else float("nan")
+
     out: list[np.ndarray] = []
     for p in parts:
         for q in out:
             closed = cv2.morphologyEx(q.astype(np.uint8), cv2.MORPH_CLOSE, _disk(2)).astype(bool)
-            if not (p & ~ndimage.binary_fill_holes(closed)).any():
+            if not (p & ~ndimage.binary_fill_holes(closed)).any() and not zmed(p) < zmed(q):
                 q |= p
                 break
         else:
@@ -608,7 +617,7 @@ class GrabCutDiscovery:
             x, y, w, h = stats[i, :4]
             sl = (slice(y, y + h), slice(x, x + w))
             region = comp[sl] == i
-            parts = self._split_depth(region, cut[sl], frag_px)
+            parts = self._split_depth(region, cut[sl], frag_px, depth[sl])
             pieces: list[np.ndarray] = []
             for p in parts:
                 if lab is not None:
@@ -640,7 +649,8 @@ class GrabCutDiscovery:
             far[:, :-1] |= -du > thr[:, :-1]
         return far
 
-    def _split_depth(self, region: np.ndarray, cut: np.ndarray, frag_px: float = 6.0) -> list[np.ndarray]:
+    def _split_depth(self, region: np.ndarray, cut: np.ndarray, frag_px: float = 6.0,
+                     depth: np.ndarray | None = None) -> list[np.ndarray]:
         cfg = self.config
         if not cut.any():
             return [region]
@@ -652,7 +662,7 @@ class GrabCutDiscovery:
         min_px = max(cfg.min_area_px, int(cfg.min_fragment_fraction * total))
         lbl = _merge_small(lbl.astype(np.int32), region, min_px)
         parts = [lbl == k for k in range(1, int(lbl.max()) + 1)]
-        return self._merge_fragments(_merge_enclosed(parts), frag_px)
+        return self._merge_fragments(_merge_enclosed(parts, depth), frag_px)
 
     def _merge_fragments(self, parts: list[np.ndarray], frag_px: float) -> list[np.ndarray]:
         """Merge into its neighbour a depth part that is a sliver of it.

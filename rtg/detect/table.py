@@ -191,17 +191,24 @@ def inside_mask(uv: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def _block_points(points: np.ndarray, valid: np.ndarray, s: int, jump_m: float, jump_rel: float
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Block means of the valid points over s×s blocks: ((h, w, 3) float64 with NaN, (h, w) bool)."""
+    """Block means of the valid points over s×s blocks: ((h, w, 3) float64 with NaN, (h, w) bool).
+
+    A block counts when at least half of its pixels are valid and its depths span no depth step.
+    """
     H, W = valid.shape
     h, w = H // s, W // s
     v = valid[: h * s, : w * s]
-    p = np.where(v[..., None], points[: h * s, : w * s], 0.0).astype(np.float64)
-    cnt = v.reshape(h, s, w, s).sum(axis=(1, 3))
-    sums = p.reshape(h, s, w, s, 3).sum(axis=(1, 3))
-    z = points[: h * s, : w * s, 2].astype(np.float64)
-    zmax = np.where(v, z, -np.inf).reshape(h, s, w, s).max(axis=(1, 3))
-    zmin = np.where(v, z, np.inf).reshape(h, s, w, s).min(axis=(1, 3))
-    ok = cnt >= max(1, (s * s + 1) // 2)
+    z = np.ascontiguousarray(points[: h * s, : w * s, 2], dtype=np.float32)
+    if s == 1:
+        out = np.where(v[..., None], points[:h, :w], np.nan).astype(np.float64)
+        return out, v.copy()
+    p = np.where(v[..., None], points[: h * s, : w * s], np.float32(0.0)).astype(np.float32)
+    cnt = cv2.resize(v.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA) * float(s * s)
+    sums = cv2.resize(p, (w, h), interpolation=cv2.INTER_AREA).astype(np.float64) * float(s * s)
+    k = np.ones((s, s), np.uint8)
+    zmax = cv2.dilate(np.where(v, z, np.float32(-np.inf)), k, anchor=(0, 0))[:: s, :: s][:h, :w]
+    zmin = cv2.erode(np.where(v, z, np.float32(np.inf)), k, anchor=(0, 0))[:: s, :: s][:h, :w]
+    ok = np.round(cnt) >= max(1, (s * s + 1) // 2)
     with np.errstate(invalid="ignore"):
         ok &= (zmax - zmin) <= np.maximum(jump_m, jump_rel * np.where(ok, zmax, 0.0))
     out = np.full((h, w, 3), np.nan)
@@ -287,14 +294,15 @@ def _ransac(P: np.ndarray, N: np.ndarray, thr: np.ndarray, grid_idx: np.ndarray,
 
 def _hull_mask(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(filled convex hull of mask, (M, 2) int32 hull vertices (u, v))."""
-    vs, us = np.nonzero(mask)
+    m8 = mask.astype(np.uint8)
     out = np.zeros(mask.shape, dtype=np.uint8)
-    if len(us) == 0:
+    contours, _ = cv2.findContours(m8, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
         return out.astype(bool), np.zeros((0, 2), np.int32)
-    pts = np.stack([us, vs], axis=1).astype(np.int32)
+    pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(np.int32)
     hull = cv2.convexHull(pts).reshape(-1, 2).astype(np.int32)
     cv2.fillConvexPoly(out, hull, 1)
-    out[vs, us] = 1
+    out |= m8
     return out.astype(bool), hull
 
 
@@ -491,22 +499,33 @@ def _full_resolution(c: _Candidate, points: np.ndarray, valid: np.ndarray, K: np
     up = np.repeat(np.repeat(c.mask, s, axis=0), s, axis=1)
     region[: up.shape[0], : up.shape[1]] = up
     region = cv2.dilate(region, np.ones((2 * s + 1, 2 * s + 1), np.uint8)).astype(bool) & valid
-    thr = noise_threshold(np.nan_to_num(points[..., 2], nan=0.0), config.plane_threshold_m, config.depth_noise_rel)
+    n_reg = int(region.sum())
+    if n_reg < 3:
+        return None
+    t = max(1, int(np.sqrt(n_reg / 40000)))  # fit on about 40000 points
+    P = points[::t, ::t][region[::t, ::t]]
+    thr = noise_threshold(P[:, 2], config.plane_threshold_m, config.depth_noise_rel).astype(np.float32)
     normal, offset = c.normal, c.offset
-    mask = region
+
+    def inliers(n: np.ndarray, d: float) -> np.ndarray:
+        return np.abs(P @ n.astype(np.float32) + np.float32(d)) < thr
+
+    inl = inliers(normal, offset)
     for _ in range(3):
-        with np.errstate(invalid="ignore"):
-            m = region & (np.abs(points @ normal + offset) < thr)
-        if m.sum() < 3:
+        if inl.sum() < 3:
             break
-        mask = m
-        normal, offset = _fit_svd(points[mask].astype(np.float64))
+        normal, offset = _fit_svd(P[inl].astype(np.float64))
+        inl = inliers(normal, offset)
+    if inl.sum() < 3:
+        return None
+    pm = P[inl].astype(np.float64)
+    resid = pm @ normal + offset
+    z = np.nan_to_num(points[..., 2], nan=0.0)
+    thr_full = np.maximum(np.float32(config.plane_threshold_m), np.float32(3.0 * config.depth_noise_rel) * z * z)
     with np.errstate(invalid="ignore"):
-        mask = region & (np.abs(points @ normal + offset) < thr)
+        mask = region & (np.abs(points @ normal.astype(np.float32) + np.float32(offset)) < thr_full)
     if mask.sum() < 3:
         return None
-    pm = points[mask].astype(np.float64)
-    resid = pm @ normal + offset
     plane = Plane(normal=normal, offset=float(offset), inlier_fraction=float(mask.sum() / max(valid.sum(), 1)),
                   rms_m=float(np.sqrt(np.mean(resid**2))))
     extent, hull = _hull_mask(mask)
@@ -516,9 +535,9 @@ def _full_resolution(c: _Candidate, points: np.ndarray, valid: np.ndarray, K: np
         t = -plane.offset / (rays @ plane.normal)
     hp = rays * t[:, None] - T[:3, 3]
     hull_plane = np.stack([hp @ T[:3, 0], hp @ T[:3, 1]], axis=1)
+    area = _area_m2(pm, normal, float(K[0, 0]), float(K[1, 1]), float(mask.sum()) / max(len(pm), 1))
     return TableEstimate(plane=plane, mask=mask, extent=extent, hull_px=hull, hull_plane=hull_plane, frame=T,
-                         area_m2=_area_m2(pm, normal, float(K[0, 0]), float(K[1, 1]), 1.0),
-                         support_px=int(c.support), candidates=n_cands)
+                         area_m2=area, support_px=int(c.support), candidates=n_cands)
 
 
 def resting_regions(labels: np.ndarray, height: np.ndarray, table_mask: np.ndarray, z: np.ndarray,
