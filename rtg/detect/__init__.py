@@ -20,6 +20,7 @@ from rtg.detect.metrics import (
     overlap_prf,
 )
 from rtg.detect.query import Query, select
+from rtg.detect.table import TableEstimate, find_supporting_table
 from rtg.detect.types import Detection
 
 __all__ = [
@@ -30,6 +31,8 @@ __all__ = [
     "Query",
     "select",
     "Plane",
+    "TableEstimate",
+    "find_supporting_table",
     "backproject",
     "fit_table_plane",
     "mask_iou",

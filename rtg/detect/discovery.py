@@ -1,26 +1,33 @@
-"""Depth-seeded GrabCut object discovery.
+"""Depth-seeded GrabCut object discovery on the supporting table.
 
 The pipeline for one RGB-D frame (all steps in the camera frame, OpenCV axes, metres):
 
-1. back-project the depth image with K; fit the table plane robustly (RANSAC on a seeded random subset of
-   the valid pixels, then least-squares refits on the inliers); NaN / zero holes take no part;
-2. the *seed mask*: valid pixels higher than ``min_height_m`` above the plane (and below ``max_height_m``),
-   cleaned by a morphological opening;
-3. candidate regions: connected components of the seed mask after cutting it along depth discontinuities
-   (the far side of every occluding contour), then split further by colour where one region holds two
-   clearly different hues (k-means with two clusters on shading-invariant chromaticity); small fragments
-   are merged back into their neighbours;
-4. per region, a GrabCut trimap on a cropped ROI: sure foreground = the region's core (eroded),
+1. drop holes (NaN, inf, 0, beyond ``max_depth_m``) and flying pixels (a depth between a nearer and a farther
+   neighbour, as sensors give at occluding contours); back-project the depth image with K;
+2. find the *supporting table* (:func:`rtg.detect.table.find_supporting_table`): several plane candidates by
+   sequential RANSAC with depth-dependent inlier distances, the one that the objects stand on chosen (not the
+   floor under it, a wall or a box top), its extent the convex hull of its inliers; no table is an answer with
+   a reason (``DiscoveryResult.reason``), not an exception;
+3. the *seed mask*: valid pixels higher than ``min_height_m`` (or the table's noise, growing with z²) above
+   the plane and below ``max_height_m``, cleaned by a morphological opening;
+4. candidate regions: connected components of the seed mask after cutting it along depth discontinuities
+   (the far side of every occluding contour), a part enclosed by and behind another (a cup's inside) and
+   slivers along contours merged back; then split further by colour where one region holds two clearly
+   different hues (k-means with two clusters on shading-invariant chromaticity; on oblique views every colour
+   part must show a base of its own); small fragments are merged back into their neighbours;
+5. only regions that stand on the table are kept: their footprint (points projected along the normal)
+   inside the table's extent, resting on it when they enter from the image border, not hovering above
+   visible table (a robot's fingers), inside the optional workspace;
+6. per region, a GrabCut trimap on a cropped ROI: sure foreground = the region's core (eroded),
    probable foreground = the region, probable background = a ring around it, sure background = the rest
    (other regions and, by default, table pixels a little away from the region); ``cv2.grabCut`` refines it
    on the ROI (downsampled when the ROI is large), seeded through ``cv2.setRNGSeed`` from the caller's
    generator;
-5. pixels claimed by two refined masks go to the nearer seed region; each mask becomes a :class:`Detection`.
+7. pixels claimed by two refined masks go to the nearer seed region; each mask becomes a :class:`Detection`.
 
 Without a colour image (``rgb=None``) GrabCut runs on an image built from the surface normals and the
 height above the table, and colour splitting is skipped.
 """
-
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
@@ -194,6 +201,7 @@ class DiscoveryConfig:
             "table_background_gap_px": 0,
             "grabcut_max_side": 16,
             "seed": 0,
+            "max_planes": 1,
         }
         for name, lo in ints_min.items():
             v = getattr(self, name)
@@ -217,9 +225,43 @@ class DiscoveryConfig:
                 f"DiscoveryConfig.table_background_m: expected None or in (0, min_height_m={self.min_height_m}], "
                 f"found {tb!r}"
             )
-        for name in ("split_by_color", "refine"):
+        for name in ("split_by_color", "refine", "flying_pixel_filter"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"DiscoveryConfig.{name}: expected a bool, found {getattr(self, name)!r}")
+        for name in ("min_table_area_m2", "rest_tolerance_m", "fragment_radius_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a finite number > 0, found {v!r}")
+        for name in ("depth_noise_rel", "extent_margin_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v >= 0):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a finite number >= 0, found {v!r}")
+        for name in ("min_table_fraction", "hover_fraction"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v <= 1):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected a number in (0, 1], found {v!r}")
+        for name in ("normal_tolerance_deg", "parallel_tolerance_deg", "base_view_angle_deg"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 90):
+                raise ConfigError(f"DiscoveryConfig.{name}: expected degrees in [0, 90], found {v!r}")
+        if self.workspace_px is not None:
+            try:
+                poly = np.asarray(self.workspace_px, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"DiscoveryConfig.workspace_px: expected (u, v) points, found {self.workspace_px!r}"
+                                  ) from exc
+            if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
+                raise ConfigError(f"DiscoveryConfig.workspace_px: expected at least 3 finite (u, v) points, "
+                                  f"found {self.workspace_px!r}")
+        if self.workspace_box_m is not None:
+            try:
+                box = np.asarray(self.workspace_box_m, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"DiscoveryConfig.workspace_box_m: expected (x_min, y_min, x_max, y_max), "
+                                  f"found {self.workspace_box_m!r}") from exc
+            if box.shape != (4,) or not np.all(np.isfinite(box)) or box[0] >= box[2] or box[1] >= box[3]:
+                raise ConfigError(f"DiscoveryConfig.workspace_box_m: expected finite (x_min, y_min, x_max, y_max) "
+                                  f"with min < max, found {self.workspace_box_m!r}")
 
     def replace(self, **changes: object) -> DiscoveryConfig:
         """A copy with some fields changed (validated again)."""

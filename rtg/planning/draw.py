@@ -2,6 +2,8 @@
 
 Drawn elements (all in the input image's pixels):
 
+* the supporting table's extent (the convex hull of its inliers, cyan) when the table is known
+  (``table=`` or a ``table`` attribute of the result);
 * every detection's outline (white), the target's mask tinted green with a green outline;
 * the jaw line: a segment through the grasp centre along the image direction (cos θ, sin θ), as long as
   the jaw opening at the grasp depth (``gripper_width · fx / z`` pixels), with a short bar across each end
@@ -17,6 +19,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -29,6 +32,7 @@ _GREEN = (40, 220, 60)
 _RED = (230, 40, 40)
 _YELLOW = (255, 220, 0)
 _WHITE = (255, 255, 255)
+_CYAN = (0, 220, 255)
 
 
 def false_color_depth(depth: np.ndarray) -> np.ndarray:
@@ -61,13 +65,16 @@ def _outline(img: np.ndarray, mask: np.ndarray, color: tuple[int, int, int], thi
     cv2.drawContours(img, contours, -1, color, thickness, lineType=cv2.LINE_AA)
 
 
-def draw_plan(result: PlanResult, depth: np.ndarray, color: np.ndarray | None = None) -> np.ndarray:
+def draw_plan(result: PlanResult, depth: np.ndarray, color: np.ndarray | None = None, *,
+              table: Any = None) -> np.ndarray:
     """Draw a plan.
 
     Args:
         result: what :func:`rtg.planning.plan` returned for these images.
         depth: (H, W) float metres (the background when ``color`` is None).
         color: (H, W, 3) uint8 RGB or None.
+        table: the supporting table (:class:`rtg.detect.TableEstimate`, ``DiscoveryResult.table``) whose
+            extent is drawn; None: ``result.table`` when the result has one, else no table.
 
     Returns:
         (H, W, 3) uint8 RGB picture (see the module docstring for what is drawn).
@@ -76,6 +83,10 @@ def draw_plan(result: PlanResult, depth: np.ndarray, color: np.ndarray | None = 
     img = np.ascontiguousarray(img[..., :3])
     H, W = img.shape[:2]
     thick = max(1, int(round(min(H, W) / 240)))
+    table = table if table is not None else getattr(result, "table", None)
+    hull = getattr(table, "hull_px", None)
+    if hull is not None and len(hull) >= 3:
+        cv2.polylines(img, [np.asarray(hull, np.int32).reshape(-1, 1, 2)], True, _CYAN, thick, cv2.LINE_AA)
     for d in result.detections:
         _outline(img, d.mask, _WHITE, thick)
     if result.detection is not None:
@@ -116,15 +127,16 @@ def draw_plan(result: PlanResult, depth: np.ndarray, color: np.ndarray | None = 
 
 
 def save_plan_image(path: str | os.PathLike[str], result: PlanResult, depth: np.ndarray,
-                    color: np.ndarray | None = None) -> Path:
-    """Draw a plan and write it as PNG atomically (temp file in the same folder, then rename).
+                    color: np.ndarray | None = None, *, table: Any = None) -> Path:
+    """Draw a plan (:func:`draw_plan`, ``table`` as there) and write it as PNG atomically (temp file in the
+    same folder, then rename).
 
     Returns:
         The path written.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    img = draw_plan(result, depth, color)
+    img = draw_plan(result, depth, color, table=table)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
     os.close(fd)
     try:
