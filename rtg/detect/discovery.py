@@ -122,7 +122,8 @@ class DiscoveryConfig:
             (converted to pixels at the table's median depth).
         base_view_angle_deg: when the camera sees the table at more than this angle from its normal, the
             bases of the objects facing it are visible: a colour split of a region that shows its base is kept
-            only if every part shows a base of its own (a label band or a lid is not an object), degrees.
+            only if every small part (under 40 % of the region) shows a base of its own (a label band or a lid
+            is not an object), degrees.
         flying_pixel_filter: drop pixels whose depth lies between a nearer and a farther 3×3 neighbour by
             more than the depth-step threshold each way (flying pixels at occluding contours).
         workspace_px: optional (u, v) polygon, pixels: only objects whose centroid lies inside are kept.
@@ -295,6 +296,9 @@ class DiscoveryResult:
     table: TableEstimate | None = None
     reason: str | None = None
     rejected: int = 0
+
+
+_STACKED_PART_FRACTION = 0.4  # see GrabCutDiscovery._split_color
 
 
 def _as_rng(rng: np.random.Generator | int | None, default_seed: int) -> np.random.Generator:
@@ -739,8 +743,10 @@ class GrabCutDiscovery:
                      grounded: np.ndarray | None = None, frag_px: float = 6.0) -> list[np.ndarray]:
         """Split a region by colour; ``grounded`` (same shape, bool): pixels at the table's height.
 
-        When the region shows its base (some grounded pixels), each colour part must show a base of its own:
-        a label band or a lid on one object is not a second object standing on the table.
+        When the region shows its base (some grounded pixels), a colour part smaller than
+        ``_STACKED_PART_FRACTION`` of the region must show a base of its own: a label band or a lid on one
+        object is not a second object standing on the table (a large part may have its base hidden behind
+        another object).
         """
         cfg = self.config
         total = int(region.sum())
@@ -790,7 +796,7 @@ class GrabCutDiscovery:
             # stacked parts (a lid, a label band above the object's body) stand on no base of their own
             for k in range(1, nxt):
                 part = labels == k
-                if int((grounded & part).sum()) < 3:
+                if int((grounded & part).sum()) < 3 and part.sum() < _STACKED_PART_FRACTION * total:
                     return [region]
         out: list[np.ndarray] = []
         for k in range(1, nxt):
