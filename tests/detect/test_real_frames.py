@@ -39,3 +39,18 @@ def test_no_exception_and_a_table_on_every_frame(report):
 def test_object_count_within_tolerance_on_seven_of_nine(report):
     rows = [(f["frame"], f["found"], f["by_eye"]) for f in report["frames"]]
     assert report["within"] >= 7, rows
+
+
+def test_bench_detect_real_option(tmp_path, capsys):
+    import argparse
+    import json
+
+    from rtg._cli import bench_detect
+
+    parser = argparse.ArgumentParser()
+    bench_detect.add_arguments(parser)
+    args = parser.parse_args(["--real", str(_FOLDER), "--json", str(tmp_path / "real.json")])
+    assert bench_detect.run(args) == 0
+    doc = json.loads((tmp_path / "real.json").read_text())
+    assert doc["n_frames"] == 9 and doc["errors"] == 0
+    assert "within max(1, 20 %)" in capsys.readouterr().out
