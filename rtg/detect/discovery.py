@@ -582,8 +582,8 @@ class GrabCutDiscovery:
 
         A region is kept when at least half of its feet (points projected along the normal onto the plane)
         fall inside the table's extent grown by ``extent_margin_m``, when it rests on the table if it
-        touches the image border, when it does not hover above visible table, and when it lies in the
-        workspace (if one is set).
+        touches the image border, when it does not hover above visible table, when it does not go on above
+        ``max_height_m`` (:meth:`_continues_above`), and when it lies in the workspace (if one is set).
         """
         cfg = self.config
         R = int(labels.max())
@@ -595,7 +595,7 @@ class GrabCutDiscovery:
         margin = int(np.ceil(cfg.extent_margin_m * float(K[0, 0]) / max(zt, 1e-3)))
         extent = table.extent
         if margin > 0:
-            extent = cv2.dilate(extent.astype(np.uint8), _disk(min(margin, 4 * max(H, W)))).astype(bool)
+            extent = cv2.distanceTransform((~extent).astype(np.uint8), cv2.DIST_L2, 3) <= margin
         if cfg.workspace_px is not None:
             ws = np.zeros((H, W), np.uint8)
             cv2.fillPoly(ws, [np.round(np.asarray(cfg.workspace_px, np.float64)).astype(np.int32).reshape(-1, 1, 2)], 1)
@@ -622,6 +622,8 @@ class GrabCutDiscovery:
                 continue
             if hovers[i]:
                 continue
+            if self._continues_above(labels, i, sl, height):
+                continue
             if cfg.workspace_px is not None:
                 vs, us = np.nonzero(reg)
                 cu, cv = int(round(us.mean())) + sl[1].start, int(round(vs.mean())) + sl[0].start
@@ -639,6 +641,22 @@ class GrabCutDiscovery:
         new = np.zeros(R + 1, dtype=np.int32)
         new[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
         return new[labels], int(R - keep.sum())
+
+    def _continues_above(self, labels: np.ndarray, i: int, sl: tuple[slice, slice], height: np.ndarray) -> bool:
+        """Whether region ``i`` is the lower part of something taller than ``max_height_m`` (an arm reaching
+        down, a chair behind): a tenth of its outline borders pixels just above the height limit."""
+        cfg = self.config
+        H, W = labels.shape
+        y0, x0 = max(0, sl[0].start - 2), max(0, sl[1].start - 2)
+        y1, x1 = min(H, sl[0].stop + 2), min(W, sl[1].stop + 2)
+        reg = (labels[y0:y1, x0:x1] == i).astype(np.uint8)
+        ring = cv2.dilate(reg, np.ones((5, 5), np.uint8)).astype(bool) & ~reg.astype(bool)
+        if not ring.any():
+            return False
+        h = height[y0:y1, x0:x1][ring]
+        with np.errstate(invalid="ignore"):
+            above = (h >= cfg.max_height_m) & (h < cfg.max_height_m + 0.1)
+        return bool(above.sum() >= 0.1 * ring.sum())
 
     def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None,
                  grounded: np.ndarray | None = None, frag_px: float = 6.0,

@@ -562,8 +562,8 @@ def resting_regions(labels: np.ndarray, height: np.ndarray, table_mask: np.ndarr
     with np.errstate(invalid="ignore"):
         low = (height < config.rest_tolerance_m + thr) & (labels > 0)
     near = cv2.dilate(table_mask.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
-    idx = np.arange(R + 1)
-    cnt = ndimage.sum_labels(low & near, labels, idx)
+    lab = labels[low & near]
+    cnt = np.bincount(lab, minlength=R + 1)[: R + 1]
     out = cnt >= 3
     out[0] = False
     return out
