@@ -622,7 +622,7 @@ class GrabCutDiscovery:
                 continue
             if hovers[i]:
                 continue
-            if self._continues_above(labels, i, sl, height):
+            if self._continues_above(labels, i, sl, height, depth):
                 continue
             if cfg.workspace_px is not None:
                 vs, us = np.nonzero(reg)
@@ -642,21 +642,27 @@ class GrabCutDiscovery:
         new[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
         return new[labels], int(R - keep.sum())
 
-    def _continues_above(self, labels: np.ndarray, i: int, sl: tuple[slice, slice], height: np.ndarray) -> bool:
+    def _continues_above(self, labels: np.ndarray, i: int, sl: tuple[slice, slice], height: np.ndarray,
+                         depth: np.ndarray) -> bool:
         """Whether region ``i`` is the lower part of something taller than ``max_height_m`` (an arm reaching
-        down, a chair behind): a tenth of its outline borders pixels just above the height limit."""
+        down, a tall piece of furniture): pixels next to it, on the same surface (no depth step), lie just
+        above the height limit."""
         cfg = self.config
         H, W = labels.shape
-        y0, x0 = max(0, sl[0].start - 2), max(0, sl[1].start - 2)
-        y1, x1 = min(H, sl[0].stop + 2), min(W, sl[1].stop + 2)
-        reg = (labels[y0:y1, x0:x1] == i).astype(np.uint8)
-        ring = cv2.dilate(reg, np.ones((5, 5), np.uint8)).astype(bool) & ~reg.astype(bool)
-        if not ring.any():
-            return False
-        h = height[y0:y1, x0:x1][ring]
+        y0, x0 = max(0, sl[0].start - 3), max(0, sl[1].start - 3)
+        y1, x1 = min(H, sl[0].stop + 3), min(W, sl[1].stop + 3)
+        reg = labels[y0:y1, x0:x1] == i
+        z = depth[y0:y1, x0:x1].astype(np.float32)
+        k = np.ones((5, 5), np.uint8)
+        zr = np.where(reg & np.isfinite(z), z, np.float32(np.nan))
+        zmax = cv2.dilate(np.nan_to_num(zr, nan=-np.inf), k)
+        zmin = cv2.erode(np.nan_to_num(zr, nan=np.inf), k)
+        h = height[y0:y1, x0:x1]
+        thr = np.maximum(cfg.depth_jump_m, cfg.depth_jump_rel * np.nan_to_num(z, nan=0.0))
         with np.errstate(invalid="ignore"):
-            above = (h >= cfg.max_height_m) & (h < cfg.max_height_m + 0.1)
-        return bool(above.sum() >= 0.1 * ring.sum())
+            above = (~reg & (h >= cfg.max_height_m) & (h < cfg.max_height_m + 0.1)
+                     & (z <= zmax + thr) & (z >= zmin - thr))
+        return int(above.sum()) >= 4
 
     def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None,
                  grounded: np.ndarray | None = None, frag_px: float = 6.0,

@@ -88,3 +88,31 @@ def test_no_table_is_a_reason_and_a_detection_error():
     assert r.table is None and r.detections == [] and r.reason.startswith("no table found")
     with pytest.raises(DetectionError, match="no table found"):
         GrabCutDiscovery().discover(None, depth, K, rng=0)
+
+
+def _with_arm(fr, depth, x=-0.02, half_width=0.02, z_range=(0.04, 0.6)):
+    """Add a vertical slab (an arm reaching down from above) at world x over the table, y in ±half_width."""
+    R, o = fr.T_world_cam[:3, :3], fr.T_world_cam[:3, 3]
+    h, w = depth.shape
+    u, v = np.meshgrid(np.arange(w), np.arange(h))
+    rays_w = np.stack([(u - fr.K[0, 2]) / fr.K[0, 0], (v - fr.K[1, 2]) / fr.K[1, 1], np.ones((h, w))], axis=-1) @ R.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (x - o[0]) / rays_w[..., 0]
+    p = o + t[..., None] * rays_w
+    arm = (t > 0) & (np.abs(p[..., 1]) < half_width) & (p[..., 2] > z_range[0]) & (p[..., 2] < z_range[1])
+    arm &= t < depth  # t is the depth: the z of rays in the camera frame is 1
+    out = depth.copy()
+    out[arm] = t[arm]
+    return out, arm
+
+
+@pytest.mark.parametrize("hover_fraction", [0.3, 1.0])
+def test_an_arm_reaching_down_is_not_an_object(hover_fraction):
+    fr, depth, rgb = _oblique_frame()
+    d, arm = _with_arm(fr, depth)
+    assert arm.sum() > 300
+    cfg = DiscoveryConfig(hover_fraction=hover_fraction)  # 1.0: the height limit alone must drop it
+    r = GrabCutDiscovery(cfg).run(rgb, d, fr.K, rng=0)
+    for det in r.detections:
+        assert (det.mask & arm).sum() < 0.2 * det.mask.sum(), det
+    assert r.rejected >= 1
