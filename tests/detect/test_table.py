@@ -116,3 +116,21 @@ def test_an_arm_reaching_down_is_not_an_object(hover_fraction):
     for det in r.detections:
         assert (det.mask & arm).sum() < 0.2 * det.mask.sum(), det
     assert r.rejected >= 1
+
+
+@pytest.mark.parametrize("finger_depth", [0.12, 0.45])
+def test_top_down_view_with_gripper_fingers_at_the_bottom_edge(finger_depth):
+    """A camera looking straight down (a wrist camera), the gripper's two fingers entering from the bottom edge
+    in front of the lens (0.45 m: 15 cm above the table, inside the objects' height range): the objects are
+    found, the fingers are not."""
+    scene = SyntheticScene(shapes=SHAPES, width=320, height=240, f=260.0, eye=(0.0, 0.0, 0.6))
+    fr = render_scene(scene)
+    d = fr.depth.copy()
+    h, w = d.shape
+    d[h - 50 :, 70:95] = finger_depth
+    d[h - 50 :, 225:250] = finger_depth
+    r = GrabCutDiscovery().run(fr.rgb, d, fr.K, rng=0)
+    assert r.plane.offset == pytest.approx(0.6, abs=2e-3)
+    assert len(r.detections) == 3, r.detections
+    for g in gt_masks(fr, 3):
+        assert best_iou(g, r.detections) >= 0.85
