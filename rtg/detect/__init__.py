@@ -1,9 +1,11 @@
-"""Object discovery: depth-seeded GrabCut, preferred-object selection and discovery metrics.
+"""Object discovery: the supporting table, depth-seeded GrabCut, preferred-object selection and metrics.
 
 ```python
 from rtg.detect import GrabCutDiscovery, Query, select
 dets = GrabCutDiscovery().discover(obs.rgb, obs.depth, obs.K, rng=0)   # rgb may be None
 target = select(dets, Query(color="red"))
+result = GrabCutDiscovery().run(rgb, depth, K, rng=0)   # never raises for the image's content
+result.table, result.reason                             # the table (plane, mask, extent, hull) or why not
 ```
 """
 
