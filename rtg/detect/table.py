@@ -496,13 +496,13 @@ def _full_resolution(c: _Candidate, points: np.ndarray, valid: np.ndarray, K: np
                      config: TableSettings, s: int, n_cands: int) -> TableEstimate | None:
     H, W = valid.shape
     region = np.zeros((H, W), dtype=np.uint8)
-    up = np.repeat(np.repeat(c.mask, s, axis=0), s, axis=1)
-    region[: up.shape[0], : up.shape[1]] = up
+    h, w = c.mask.shape
+    region[: h * s, : w * s] = cv2.resize(c.mask.astype(np.uint8), (w * s, h * s), interpolation=cv2.INTER_NEAREST)
     region = cv2.dilate(region, np.ones((2 * s + 1, 2 * s + 1), np.uint8)).astype(bool) & valid
     n_reg = int(region.sum())
     if n_reg < 3:
         return None
-    t = max(1, int(np.sqrt(n_reg / 40000)))  # fit on about 40000 points
+    t = max(1, int(np.sqrt(n_reg / 20000)))  # fit on about 20000 points
     P = points[::t, ::t][region[::t, ::t]]
     thr = noise_threshold(P[:, 2], config.plane_threshold_m, config.depth_noise_rel).astype(np.float32)
     normal, offset = c.normal, c.offset
