@@ -1,9 +1,11 @@
-"""Object discovery: depth-seeded GrabCut, preferred-object selection and discovery metrics.
+"""Object discovery: the supporting table, depth-seeded GrabCut, preferred-object selection and metrics.
 
 ```python
 from rtg.detect import GrabCutDiscovery, Query, select
 dets = GrabCutDiscovery().discover(obs.rgb, obs.depth, obs.K, rng=0)   # rgb may be None
 target = select(dets, Query(color="red"))
+result = GrabCutDiscovery().run(rgb, depth, K, rng=0)   # never raises for the image's content
+result.table, result.reason                             # the table (plane, mask, extent, hull) or why not
 ```
 """
 
@@ -20,6 +22,7 @@ from rtg.detect.metrics import (
     overlap_prf,
 )
 from rtg.detect.query import Query, select
+from rtg.detect.table import TableEstimate, find_supporting_table
 from rtg.detect.types import Detection
 
 __all__ = [
@@ -30,6 +33,8 @@ __all__ = [
     "Query",
     "select",
     "Plane",
+    "TableEstimate",
+    "find_supporting_table",
     "fit_table_plane",
     "mask_iou",
     "iou_matrix",

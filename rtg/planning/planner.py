@@ -32,6 +32,7 @@ from rtg.camera import check_depth, check_intrinsics, check_intrinsics_for_image
 from rtg.detect.discovery import DiscoveryConfig, GrabCutDiscovery
 from rtg.detect.geometry import Plane
 from rtg.detect.query import Query, select
+from rtg.detect.table import TableEstimate
 from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionError, DetectionFailed, GraspError, InputError, SearchError
 from rtg.grasp.geometry import image_grasp_to_pose, pose_to_image_grasp
@@ -133,6 +134,8 @@ class Located:
         query: the query's description.
         timings: seconds per stage run: ``validate``, ``discover``, ``select``.
         plane: the supporting table's plane in the camera frame (None when it was not found).
+        table: the supporting table (:class:`rtg.detect.TableEstimate`: plane, inlier mask, extent, hull);
+            None when it was not found.
     """
 
     detections: list[Detection]
@@ -141,6 +144,7 @@ class Located:
     query: str
     timings: dict[str, float] = field(default_factory=dict)
     plane: Plane | None = None
+    table: TableEstimate | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,6 +178,7 @@ class PlanResult:
         view_K: (3, 3) intrinsics of the view, pixels (``K`` in the camera view).
         T_camera_view: (4, 4) transform from the view's camera frame to the input camera's frame (identity in
             the camera view).
+        table: the supporting table found by discovery (:class:`rtg.detect.TableEstimate`), or None.
     """
 
     grasp: ImageGrasp | None
@@ -193,6 +198,7 @@ class PlanResult:
     view_grasp: ImageGrasp | None = None
     view_K: np.ndarray | None = None
     T_camera_view: np.ndarray | None = None
+    table: TableEstimate | None = None
 
     @property
     def ok(self) -> bool:
@@ -376,7 +382,7 @@ class Planner:
                               reason=reason, K=K, crop_size=crop_size, jaw_width_px=jaw_px, search=gp,
                               query=q.describe(), view_grasp=view_grasp, view_K=view.get("K", K),
                               T_camera_view=view.get("T", np.eye(4)), view=view["view"],
-                              camera_tilt_deg=view["camera_tilt_deg"])
+                              camera_tilt_deg=view["camera_tilt_deg"], table=None if located is None else located.table)
 
         loc = self._locate(depth, K, color, q, gen, {})
         if loc.plane is not None:
@@ -452,18 +458,20 @@ class Planner:
 
     def _locate(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None, q: Query,
                 gen: np.random.Generator, timings: dict[str, float]) -> Located:
-        plane: list[Plane | None] = [None]
+        found: list[Any] = [None]
 
         def done(reason: str | None, dets: list[Detection], target: Detection | None = None) -> Located:
+            f = found[0]
             return Located(detections=list(dets), target=target, reason=reason, query=q.describe(),
-                           timings=dict(timings), plane=plane[0])
+                           timings=dict(timings), plane=None if f is None else f.plane,
+                           table=None if f is None else f.table)
 
         if not np.isfinite(depth).any():
             return done("the depth image has no valid pixel (all zero / NaN)", [])
         t = time.perf_counter()
         try:
-            found = self.discovery.run(color, depth, K, rng=gen)
-            dets, plane[0] = found.detections, found.plane
+            found[0] = self.discovery.run(color, depth, K, rng=gen)
+            dets = found[0].detections
         except DetectionError as exc:
             timings["discover"] = time.perf_counter() - t
             return done(f"object discovery failed: {exc}", [])
@@ -473,6 +481,7 @@ class Planner:
             target = select(dets, q, K=K)
         except DetectionFailed as exc:
             timings["select"] = time.perf_counter() - t
-            return done(str(exc), dets)
+            why = found[0].reason  # discovery's own answer: "no object on the table: ...", ...
+            return done(f"{exc} ({why})" if not dets and why else str(exc), dets)
         timings["select"] = time.perf_counter() - t
         return done(None, dets, target)
