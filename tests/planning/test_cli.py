@@ -109,7 +109,11 @@ def test_picture_draws_mask_jaw_and_centre(scene, model) -> None:
     assert inner.sum() > 100 and np.median(tinted[:, 1]) > 20
     bg = np.zeros_like(m)
     bg[400:, :] = True
-    np.testing.assert_array_equal(img[bg], scene.rgb[bg])
+    bare = draw_plan(dataclasses.replace(res, table=None), scene.depth, scene.rgb)
+    np.testing.assert_array_equal(bare[bg], scene.rgb[bg])
+    # the table's extent is drawn where its hull runs, and nowhere else in that band
+    hull_px = (img[bg] != scene.rgb[bg]).any(axis=1)
+    assert res.table is not None and 0 < hull_px.mean() < 0.1
     # without colour: a false-colour depth background, missing depth black
     depth = scene.depth.copy()
     depth[450:, :] = np.nan
