@@ -14,7 +14,9 @@ tables, the faces of boxes. The largest is often the floor. :func:`find_supporti
    ``max_height_m``) whose foot — the point projected along the normal onto the plane — falls inside the
    candidate's convex hull in the image, and that either rest on it (points within ``rest_tolerance_m`` of
    the plane next to its inliers) or do not touch the image border;
-4. drops a candidate that another candidate *stands on*: a parallel plane at least ``max_height_m`` above
+4. keeps the candidates parallel to the orientation that holds the most plane area in view (the horizontal:
+   table, floor, seats; a wall or a box face at an angle to it supports nothing), then drops a candidate that
+   another candidate *stands on*: a parallel plane at least ``max_height_m`` above
    it whose footprint lies inside its hull (a table on the floor: the floor is never the support while the
    table is in view); and one smaller than ``min_table_area_m2`` unless it covers ``min_table_fraction`` of
    the valid pixels;
@@ -411,8 +413,13 @@ def find_supporting_table(points: np.ndarray, valid: np.ndarray, K: np.ndarray, 
             if np.mean(inside_mask(foot_pixels(pb, a.normal, a.offset, Kw), a.hull)) >= 0.5:
                 a.dominated = True
                 break
+    # the horizontal: the orientation shared by the most plane area in view (table, floor, other tables, seats);
+    # a candidate at an angle to it is a wall or the face of a box, which supports nothing
+    par_area = [sum(b.area_m2 for b in cands if abs(float(a.normal @ b.normal)) >= cos_par) for a in cands]
+    up = cands[int(np.argmax(par_area))].normal
     big = [c for c in cands if c.area_m2 >= config.min_table_area_m2 or c.px >= config.min_table_fraction * n_ok]
-    pool = [c for c in big if not c.dominated] or big
+    level = [c for c in big if abs(float(c.normal @ up)) >= cos_par] or big
+    pool = [c for c in level if not c.dominated] or level
     if not pool:
         return None, (f"no table found: the largest plane ({max(c.area_m2 for c in cands):.3f} m²) is smaller "
                       f"than min_table_area_m2={config.min_table_area_m2}")

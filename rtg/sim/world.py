@@ -565,6 +565,8 @@ class World:
             depth = self.config.sensor.apply(frame.depth, self.camera.K, self._noise_rng)
         else:
             depth = self.camera.add_noise(frame.depth, self._noise_rng)
+        if realistic:  # where the render hit nothing (beyond the room, the far plane) a sensor measures nothing
+            depth = np.where(frame.body < 0, np.float32(self.config.sensor.hole_value), depth).astype(np.float32)
         return Observation(
             rgb=rgb, depth=depth, seg=seg, K=self.camera.K.copy(), T_world_cam=self.camera.T_world_cam.copy(),
             objects=list(self.objects), table_height=self.table_height, table_center_xy=self.table_center_xy,

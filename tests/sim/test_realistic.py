@@ -118,7 +118,9 @@ def test_sensor_noise_on_means_holes_and_off_means_exact_depth(scenes):
     for sc in on:
         assert 0.005 < float((sc["obs"].depth == 0).mean()) < 0.5
     for sc in off:
-        assert not (sc["obs"].depth == 0).any()
+        # noise off: exact depth, holes only where the render hit nothing (no return, as a sensor)
+        nothing = sc["obs"].depth == 0
+        assert nothing.mean() < 0.5 and not (nothing & (sc["obs"].seg >= 0)).any()
 
 
 def test_table_pixels_backproject_inside_the_drawn_table(scenes):
