@@ -188,14 +188,14 @@ def _run_stages(config: EpisodeConfig, world, obs, res: EpisodeResult, model, di
                         ("plan", ("view", "search", "pose"))):
         timings[stage] = timings.get(stage, 0.0) + sum(plan.timings.get(k, 0.0) for k in keys)
     if plan.detection is None:
-        raise StageFailed("discovered", f"no detection matches {query!r}: {plan.reason}")
+        raise StageFailed("discovered", f"no detection matches {query!r}: {plan.reason.removeprefix('no grasp: ')}")
     res.iou = float(mask_iou(plan.detection.mask, obs.seg == target.id))
     res.discovered = res.iou >= 0.5
     if not res.discovered:
         raise StageFailed("discovered", f"selected detection has IoU {res.iou:.2f} < 0.5 with the target")
     if plan.grasp is None:
         res.attempted["grasped"] = True
-        raise StageFailed("grasped", f"grasp planning failed: {plan.reason}")
+        raise StageFailed("grasped", f"grasp planning failed: {plan.reason.removeprefix('no grasp: ')}")
     grasp = np.array([plan.grasp.u, plan.grasp.v, plan.grasp.z, plan.grasp.theta])
     res.grasp = [float(x) for x in grasp]
     if recorder is not None:
