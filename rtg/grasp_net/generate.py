@@ -122,7 +122,7 @@ class GenerateConfig:
             sampler, metres (Dex-Net: 0.005–0.05).
         robust_samples: perturbation samples of the robust ε.
         pad_rays: rays per finger-pad side for the contacts (pad_rays² per finger).
-        normal_model: contact normals, ``"patch"`` (default; the shipped dataset and model), ``"pad"`` (a flat
+        normal_model: contact normals, ``"patch"`` (the shipped dataset and model's), ``"pad"`` (a flat
             pad touching an edge, tip or tangent point inside it pushes along its own normal) or ``"crease"``
             (``"pad"`` at edges and tips only); :mod:`rtg.grasp.contacts`.
         mu_mean, mu_std: friction distribution N(mu_mean, mu_std²) truncated to [0, 1].

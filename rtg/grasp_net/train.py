@@ -65,8 +65,8 @@ class TrainConfig:
         augment: Dex-Net augmentation on the training batches.
         augment_scale_z: the augmentation's multiplicative depth factor scales the gripper depth z too
             (a camera depth-scale error; :func:`rtg.grasp_net.augment.augment_batch`), not the image alone
-            as in Dex-Net. Default on: with the same data, seed and schedule it trains a more accurate network
-            than Dex-Net's image-only factor (``bench/HISTORY.md``, "What moved the network's accuracy").
+            as in Dex-Net (the comparison of the two is in ``bench/HISTORY.md``, "What moved the network's
+            accuracy").
         class_weighting: weight the loss by inverse class frequency of the training split (against the
             "predicts all-negative" collapse on imbalanced data).
         num_workers: DataLoader worker processes.
