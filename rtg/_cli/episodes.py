@@ -24,6 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rtg.bo_search.grasp_search import SEARCH_METHODS
     from rtg.parallel import BACKENDS
     from rtg.pipeline.runner import EpisodesConfig, run_episodes
+    from rtg.planning.planner import VIEWS
     from rtg.sim.config import SCENES, SPLITS
 
     parser.description = __doc__
@@ -33,6 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "max_objects": None, "searches": Opt("--search", choices=SEARCH_METHODS), "base.planner.budget": "--budget",
         "base.query": "--query", "base.use_mask": "--mask", "base.planner.model": Opt("--model", metavar="CKPT"),
         "base.video_dir": Opt("--video", metavar="DIR"), "base.sim.scene": Opt("--scene", choices=SCENES),
+        "base.planner.view": Opt("--view", choices=VIEWS),
     })
     add_config_arguments(parser, run_episodes, {"workers": None, "backend": Opt(choices=BACKENDS)})
     parser.add_argument("--out", default="out/episodes", help="folder for records and reports (default: out/episodes)")
