@@ -1,27 +1,47 @@
-"""``rtg dataset import-dexnet DIR --out F.h5``: a Dex-Net 2.0 tensor folder → rtg's HDF5 file."""
+"""``rtg dataset import-dexnet DIR --out F.h5``: a Dex-Net tensor folder → rtg's HDF5 file."""
 
 from __future__ import annotations
 
 import argparse
 
-from rtg._cli._config_args import Opt, add_config_arguments, kwargs_from_args
+from rtg._cli._config_args import Opt, add_config_arguments, config_from_args, kwargs_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rtg.grasp_net.dataset import COMPRESSIONS
-    from rtg.grasp_net.dexnet_io import import_dexnet
+    from rtg.grasp_net.dexnet_io import DexNetFields, import_dexnet
 
-    parser.add_argument("folder", help="Dex-Net 2.0 tensor folder (config.json, tensors/, splits/) or a flat one")
+    parser.add_argument("folder", help="Dex-Net tensor folder (config.json, tensors/, splits/) or a flat one")
     parser.add_argument("--out", required=True, help="HDF5 file to write")
+    parser.add_argument("--json", default=None, metavar="PATH",
+                        help="also write the import summary (rows, fields, split used) as JSON here")
+    add_config_arguments(parser, DexNetFields, {
+        "image_field": None, "pose_field": None, "pose_depth_column": None, "pose_angle_column": None,
+        "metric": None, "metric_thresh": None,
+    })
     add_config_arguments(parser, import_dexnet, {
-        "overwrite": None, "compression": Opt(choices=COMPRESSIONS), "val_fraction": None, "split_seed": None,
-        "progress": None,
+        "train_pct": None, "overwrite": None, "compression": Opt(choices=COMPRESSIONS), "val_fraction": None,
+        "split_seed": None, "progress": None,
     })
 
 
 def run(args: argparse.Namespace) -> int:
-    from rtg.grasp_net.dexnet_io import import_dexnet
+    from rtg.grasp_net.dataset import GraspDatasetReader
+    from rtg.grasp_net.dexnet_io import DexNetFields, import_dexnet
+    from rtg.jsonio import write_json
 
-    n = import_dexnet(args.folder, args.out, **kwargs_from_args(import_dexnet, args))
-    print(f"imported {n} datapoints into {args.out}")
+    fields = config_from_args(DexNetFields, args)
+    n = import_dexnet(args.folder, args.out, fields=fields, **kwargs_from_args(import_dexnet, args))
+    with GraspDatasetReader(args.out, check_values=False) as r:
+        split = r.split_used
+        source = r.split_source
+        train, val = r.split(split) if split else ((), ())
+        summary = {
+            "out": str(args.out), "num_rows": n, "fields": list(r.fields), "metric_thresh": r.metric_thresh,
+            "split": split, "split_source": source, "num_train": len(train), "num_val": len(val),
+            "splits_stored": list(r.split_names),
+        }
+    print(f"imported {n} datapoints into {args.out}; split {split} ({source}): {len(train)} train, {len(val)} val")
+    if args.json:
+        write_json(summary, args.json)
     return 0

@@ -27,7 +27,8 @@ def dataset_report(path: str | os.PathLike[str]) -> dict[str, Any]:
 
     Returns:
         JSON-serialisable dict: ``path``, ``num_rows``, ``num_objects``, ``num_poses`` ((object, pose) pairs),
-        ``num_images``, ``attrs`` (metric_thresh, gripper_width, seed, format_version, camera_intrinsics),
+        ``num_images`` (these three None when their label fields are absent), ``split_used`` (None unless
+        recorded), ``attrs`` (metric_thresh, gripper_width, seed, format_version, camera_intrinsics),
         ``fields`` (``{name: {shape, dtype, nan, inf}}``), ``labels`` (``{label field: balance}``, balance =
         ``{n, positives, positive_rate}``) and ``splits`` (``{name: {train: balance, val: balance}}`` for the
         default label ``robust_ferrari_canny``).
@@ -40,8 +41,8 @@ def dataset_report(path: str | os.PathLike[str]) -> dict[str, Any]:
             ds = r._dataset(name)
             nan, inf = nonfinite.get(name, (0, 0))
             fields[name] = {"shape": [n, *ds.shape[1:]], "dtype": ds.dtype.name, "nan": nan, "inf": inf}
-        obj = r.read("object_labels")
-        pose = r.read("pose_labels")
+        obj = r.read("object_labels") if "object_labels" in r.fields else None
+        pose = r.read("pose_labels") if "pose_labels" in r.fields else None
         labels = {f: _balance(r.labels(f)) for f in LABEL_FIELDS if f in r.fields}
         main = labels_from_values(r.read("robust_ferrari_canny"), "robust_ferrari_canny", r.metric_thresh)
         splits = {}
@@ -52,9 +53,11 @@ def dataset_report(path: str | os.PathLike[str]) -> dict[str, Any]:
         return {
             "path": str(r.path),
             "num_rows": n,
-            "num_objects": int(len(np.unique(obj))),
-            "num_poses": int(len(np.unique(np.stack([obj, pose], 1), axis=0))) if n else 0,
-            "num_images": int(len(np.unique(r.read("image_labels")))),
+            "num_objects": None if obj is None else int(len(np.unique(obj))),
+            "num_poses": None if obj is None or pose is None
+            else int(len(np.unique(np.stack([obj, pose], 1), axis=0))) if n else 0,
+            "num_images": int(len(np.unique(r.read("image_labels")))) if "image_labels" in r.fields else None,
+            "split_used": r.split_used,
             "attrs": {
                 "format_version": int(r.attrs["format_version"]),
                 "metric_thresh": r.metric_thresh,

@@ -23,6 +23,7 @@ from rtg.grasp_net.format import (
     DEFAULT_METRIC_THRESH,
     FIELDS,
     FORMAT_VERSION,
+    GENERATED_FIELDS,
     LABEL_FIELDS,
     OPTIONAL_FIELDS,
     REQUIRED_FIELDS,
@@ -76,6 +77,9 @@ class GraspDatasetWriter:
         seed: the generator's seed.
         metric_thresh: positive threshold on ``robust_ferrari_canny``.
         include_grasp_success: also store the optional ``grasp_success`` field.
+        fields: the per-datapoint fields to store, :data:`~rtg.grasp_net.format.REQUIRED_FIELDS` among them
+            (default: the generator's :data:`~rtg.grasp_net.format.GENERATED_FIELDS`, plus ``grasp_success``
+            with ``include_grasp_success``).
         compression: ``"gzip"``, ``"lzf"`` or ``None``.
         chunk_rows: rows per HDF5 chunk.
         resume: open an existing file, check its attributes match, drop any uncommitted tail and continue.
@@ -92,6 +96,7 @@ class GraspDatasetWriter:
         seed: int,
         metric_thresh: float = DEFAULT_METRIC_THRESH,
         include_grasp_success: bool = False,
+        fields: Sequence[str] | None = None,
         compression: str | None = "gzip",
         chunk_rows: int = 256,
         resume: bool = False,
@@ -111,7 +116,16 @@ class GraspDatasetWriter:
             config_json = dumps(dict(generator_config), indent=None, sort_keys=True)
         except TypeError as exc:
             raise ConfigError(f"generator_config: expected JSON-serialisable values ({exc})") from exc
-        self._fields = list(REQUIRED_FIELDS) + (["grasp_success"] if include_grasp_success else [])
+        if fields is None:
+            fields = list(GENERATED_FIELDS) + (["grasp_success"] if include_grasp_success else [])
+        unknown = [n for n in fields if n not in REQUIRED_FIELDS + OPTIONAL_FIELDS]
+        lacking = [n for n in REQUIRED_FIELDS if n not in fields]
+        if unknown or lacking:
+            raise ConfigError(
+                f"fields: expected {', '.join(REQUIRED_FIELDS)} and any of {', '.join(OPTIONAL_FIELDS)}, found "
+                + (f"unknown {unknown[0]!r}" if unknown else f"{lacking[0]!r} missing")
+            )
+        self._fields = [n for n in (*REQUIRED_FIELDS, *OPTIONAL_FIELDS) if n in fields]
         attrs = {
             "format_version": FORMAT_VERSION,
             "metric_thresh": float(metric_thresh),
@@ -277,14 +291,25 @@ class GraspDatasetWriter:
             val_fraction: fraction held out (of datapoints or of groups, see :mod:`rtg.grasp_net.splits`).
             seed: split seed (default: the file's ``seed`` attribute).
 
+        Without ``pose_labels`` only the image-wise and object-wise splits are stored.
+
         Returns:
             ``{name: (n_train, n_val)}``.
+
+        Raises:
+            DatasetFormatError: the file has no ``object_labels``.
         """
         n = self.num_rows
         seed = int(self._f.attrs["seed"]) if seed is None else int(seed)
+        if "object_labels" not in self._fields:
+            raise DatasetFormatError(f"{self.path}: field 'object_labels': expected for the splits, found missing")
+        obj = self._f["object_labels"][:n]
+        has_pose = "pose_labels" in self._fields
         splits = compute_splits(
-            self._f["object_labels"][:n], self._f["pose_labels"][:n], val_fraction=val_fraction, seed=seed
+            obj, self._f["pose_labels"][:n] if has_pose else np.zeros_like(obj), val_fraction=val_fraction, seed=seed
         )
+        if not has_pose:
+            del splits["pose_wise"]
         self.store_splits(splits)
         return {k: (len(t), len(v)) for k, (t, v) in splits.items()}
 
@@ -305,6 +330,14 @@ class GraspDatasetWriter:
             g = grp.create_group(name)
             g.create_dataset("train_indices", data=np.asarray(train, dtype=np.int64))
             g.create_dataset("val_indices", data=np.asarray(val, dtype=np.int64))
+        self._f.flush()
+
+    def record_split(self, name: str, source: str) -> None:
+        """Record the stored split to train on (``attrs["split"]``) and how it was made (``attrs["split_source"]``)."""
+        if name not in self._f.get("splits", {}):
+            raise ConfigError(f"{self.path}: split {name!r}: expected a stored split, found none by that name")
+        self._f.attrs["split"] = name
+        self._f.attrs["split_source"] = source
         self._f.flush()
 
     def close(self) -> None:
@@ -455,6 +488,17 @@ class GraspDatasetReader:
     def metric_thresh(self) -> float:
         """Positive threshold on the ε metrics."""
         return float(self._f.attrs["metric_thresh"])
+
+    @property
+    def split_used(self) -> str | None:
+        """The split an import chose for training (``attrs["split"]``; None when not recorded)."""
+        return str(self._f.attrs["split"]) if "split" in self._f.attrs else None
+
+    @property
+    def split_source(self) -> str | None:
+        """How :attr:`split_used` was made (``attrs["split_source"]``: ``"object_labels"``, ``"folder"``,
+        ``"train_pct"``; None when not recorded)."""
+        return str(self._f.attrs["split_source"]) if "split_source" in self._f.attrs else None
 
     @property
     def camera_intrinsics(self) -> np.ndarray:

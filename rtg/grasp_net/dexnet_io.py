@@ -8,10 +8,15 @@ tensor files directly in the folder. Export stores rtg's file attributes in ``co
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
+import zipfile
+import zlib
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -19,22 +24,91 @@ from tqdm.auto import tqdm
 from rtg.errors import ConfigError, DatasetFormatError
 from rtg.grasp_net.dataset import GraspDatasetReader, GraspDatasetWriter
 from rtg.grasp_net.format import DEFAULT_METRIC_THRESH, FORMAT_VERSION, OPTIONAL_FIELDS, REQUIRED_FIELDS, field_spec
+from rtg.grasp_net.splits import compute_split
 from rtg.jsonio import write_json
 
-__all__ = ["import_dexnet", "export_dexnet", "DATAPOINTS_PER_FILE"]
+__all__ = ["DexNetFields", "import_dexnet", "export_dexnet", "DATAPOINTS_PER_FILE"]
 
 DATAPOINTS_PER_FILE = 1000
 _TENSOR_RE = re.compile(r"^(?P<field>.+)_(?P<idx>\d{5})\.npz$")
 
 
-def _load_npz(path: Path) -> np.ndarray:
+@dataclass(frozen=True)
+class DexNetFields:
+    """Which fields of a Dex-Net tensor folder hold what training needs (gqcnn's training-config names).
+
+    The defaults are Dex-Net 2.0's. The image becomes rtg's ``depth_ims_tf_table``, the metric its
+    ``robust_ferrari_canny`` (labelled positive above ``metric_thresh``), and the pose its ``hand_poses``:
+    copied whole when it has rtg's 7 columns with depth in column 2 and angle in column 3 (Dex-Net 2.0),
+    otherwise only depth and angle are taken and the other five columns are stored as 0 (recorded as
+    unavailable in the file's ``generator_config``).
+
+    Attributes:
+        image_field: the depth-image field, (N, 32, 32, 1) or (N, 32, 32) metres (gqcnn's ``image_field_name``).
+        pose_field: the gripper-pose field, (N, C) (gqcnn's ``pose_field_name``).
+        pose_depth_column: column of ``pose_field`` holding the gripper depth, metres.
+        pose_angle_column: column of ``pose_field`` holding the grasp angle, radians.
+        metric: the grasp-quality field, (N,) (gqcnn's ``target_metric_name``).
+        metric_thresh: a datapoint is positive when ``metric`` > this (gqcnn's ``metric_thresh``); for an rtg
+            export left at the default, the threshold stored in its ``config.json`` is kept.
+    """
+
+    image_field: str = "depth_ims_tf_table"
+    pose_field: str = "hand_poses"
+    pose_depth_column: int = 2
+    pose_angle_column: int = 3
+    metric: str = "robust_ferrari_canny"
+    metric_thresh: float = DEFAULT_METRIC_THRESH
+
+    def __post_init__(self) -> None:
+        for name in ("image_field", "pose_field", "metric"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value or not _FIELD_RE.match(value):
+                raise ConfigError(f"{name}: expected a field name (letters, digits, '_'), found {value!r}")
+        if len({self.image_field, self.pose_field, self.metric}) != 3:
+            raise ConfigError(
+                f"image_field, pose_field, metric: expected three different fields, found {self.image_field!r}, "
+                f"{self.pose_field!r}, {self.metric!r}"
+            )
+        for name in ("pose_depth_column", "pose_angle_column"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f"{name}: expected a column index >= 0, found {value!r}")
+        if self.pose_depth_column == self.pose_angle_column:
+            raise ConfigError(
+                f"pose_depth_column, pose_angle_column: expected two different columns, found {self.pose_depth_column}"
+            )
+        if not (isinstance(self.metric_thresh, int | float) and np.isfinite(self.metric_thresh)):
+            raise ConfigError(f"metric_thresh: expected a finite number, found {self.metric_thresh!r}")
+
+    @property
+    def rtg_pose_layout(self) -> bool:
+        """Depth and angle in rtg's columns 2 and 3 (a 7-column pose is then copied whole)."""
+        return (self.pose_depth_column, self.pose_angle_column) == (2, 3)
+
+
+_FIELD_RE = re.compile(r"^\w+$")
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def _load_npz(path: Path, field: str) -> np.ndarray:
     try:
         with np.load(path, allow_pickle=False) as z:
             if "arr_0" not in z:
-                raise DatasetFormatError(f"{path}: expected an array under key 'arr_0', found keys {list(z.keys())}")
+                raise DatasetFormatError(
+                    f"{path}: field {field!r}: expected an array under key 'arr_0', found keys {list(z.keys())}"
+                )
             return z["arr_0"]
-    except (OSError, ValueError) as exc:
-        raise DatasetFormatError(f"{path}: expected a readable .npz file: {exc}") from exc
+    except DatasetFormatError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise DatasetFormatError(
+            f"{path}: field {field!r}: expected a readable .npz file with array 'arr_0', found a truncated or "
+            f"corrupt file ({_one_line(exc)})"
+        ) from exc
 
 
 def _scan(tensor_dir: Path) -> dict[str, dict[int, Path]]:
@@ -46,53 +120,157 @@ def _scan(tensor_dir: Path) -> dict[str, dict[int, Path]]:
     return files
 
 
-def _fit_dtype(a: np.ndarray, name: str, path: Path) -> np.ndarray:
+def _fit_dtype(a: np.ndarray, name: str, path: Path, source: str | None = None) -> np.ndarray:
     spec = field_spec(name)
+    source = source or name
+    label = repr(source) if source == name else f"{source!r} (rtg's {name!r})"
     if spec.shape == () and a.ndim == 2 and a.shape[1] == 1:  # (N, 1) column vectors in some exports
         a = a[:, 0]
+    if name == "depth_ims_tf_table" and a.ndim == 3:  # (N, H, W) images without the channel axis
+        a = a[..., None]
     if a.ndim != len(spec.shape) + 1 or a.shape[1:] != spec.shape:
-        raise DatasetFormatError(f"{path}: field {name!r}: expected shape {spec.describe()}, found {a.shape}")
+        raise DatasetFormatError(f"{path}: field {label}: expected shape {spec.describe()}, found {a.shape}")
     cast = a.astype(spec.dtype)
     if np.issubdtype(spec.dtype, np.integer) and not np.array_equal(cast, a):
         raise DatasetFormatError(
-            f"{path}: field {name!r}: values do not fit {spec.dtype.name} without loss (found dtype {a.dtype})"
+            f"{path}: field {label}: values do not fit {spec.dtype.name} without loss (found dtype {a.dtype})"
         )
     return cast
+
+
+def _pose_to_rtg(a: np.ndarray, fields: DexNetFields, path: Path) -> np.ndarray:
+    """rtg's (M, 7) ``hand_poses`` from the pose field's (M, C) array (see :class:`DexNetFields`)."""
+    need = max(fields.pose_depth_column, fields.pose_angle_column) + 1
+    if a.ndim != 2 or a.shape[1] < need:
+        raise DatasetFormatError(
+            f"{path}: field {fields.pose_field!r}: expected shape (N, C) with C >= {need} (depth column "
+            f"{fields.pose_depth_column}, angle column {fields.pose_angle_column}), found {a.shape}"
+        )
+    if fields.rtg_pose_layout and a.shape[1] == 7:
+        return a
+    out = np.zeros((len(a), 7), dtype=np.float64)
+    out[:, 2] = a[:, fields.pose_depth_column]
+    out[:, 3] = a[:, fields.pose_angle_column]
+    return out
+
+
+def _read_config(folder: Path) -> tuple[dict[str, Any], Path | None]:
+    """The folder's ``config.json`` (else a readable ``config.yaml``) as a dict, and its path (None: neither)."""
+    for name in ("config.json", "config.yaml"):
+        p = folder / name
+        if not p.is_file():
+            continue
+        try:
+            if name == "config.json":
+                data = json.loads(p.read_text())
+            else:
+                import yaml
+
+                data = yaml.safe_load(p.read_text())
+        except Exception as exc:  # json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError
+            if name == "config.yaml":
+                return {}, None  # as before this reader: a config.yaml it cannot read is not used
+            raise DatasetFormatError(f"{p}: expected JSON, found text that does not parse ({_one_line(exc)})") from exc
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise DatasetFormatError(f"{p}: expected a mapping at the top level, found {type(data).__name__}")
+        return data, p
+    return {}, None
+
+
+def _declared_shape(spec: Any) -> tuple[int, ...] | None:
+    """Trailing shape a ``config.json`` ``fields`` entry declares: ``shape``, or autolab's height/width/channels."""
+    if not isinstance(spec, dict):
+        return None
+    if "shape" in spec:
+        return tuple(int(x) for x in spec["shape"])
+    dims = []
+    for key in ("height", "width", "channels"):
+        if key not in spec:
+            break
+        dims.append(int(spec[key]))
+    return tuple(dims)
+
+
+def _check_declared(a: np.ndarray, source: str, declared: dict[str, tuple[int, ...]], path: Path,
+                    config_path: Path | None) -> None:
+    want = declared.get(source)
+    if want is None:
+        return
+    found = a.shape[1:]
+    # autolab's TensorDataset leaves a trailing channel of 1 implicit for images and scalars
+    if found == want or found == (*want, 1) or (found == () and want == (1,)):
+        return
+    dims = ", ".join(["N", *map(str, want)])
+    raise DatasetFormatError(
+        f"{path}: field {source!r}: expected shape ({dims}) as {config_path} declares, found {a.shape}"
+    )
+
+
+def _image_wise_split(n: int, train_pct: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """gqcnn's image-wise split: a seeded permutation, the first round(train_pct·N) datapoints train."""
+    perm = np.random.default_rng(np.random.SeedSequence([int(seed), sum(map(ord, "image_wise"))])).permutation(n)
+    n_train = int(round(train_pct * n))
+    if n >= 2:
+        n_train = min(max(n_train, 1), n - 1)
+    return np.sort(perm[:n_train]).astype(np.int64), np.sort(perm[n_train:]).astype(np.int64)
 
 
 def import_dexnet(
     folder: str | os.PathLike[str],
     out: str | os.PathLike[str],
     *,
+    fields: DexNetFields = DexNetFields(),  # noqa: B008 - frozen, immutable
+    train_pct: float = 0.9,
     overwrite: bool = False,
     compression: str | None = "gzip",
     val_fraction: float = 0.2,
     split_seed: int = 0,
     progress: bool = True,
 ) -> int:
-    """Convert a Dex-Net 2.0 tensor folder (or the legacy flat folder) into rtg's HDF5 file.
+    """Convert a Dex-Net tensor folder (or the legacy flat folder) into rtg's HDF5 file.
 
-    Stored splits are copied; when the folder has none, rtg's three splits are computed (seeded). Fields
-    rtg does not use (``binary_ims_raw`` …) are ignored. File attributes come from ``config.json``'s
-    ``"rtg_attrs"`` when present (an rtg export), else Dex-Net defaults (``metric_thresh`` 0.002, intrinsics
-    unknown = NaN, gripper width 0.05 m as in Dex-Net 2.0's ABB YuMi gripper).
+    Required are the image, the pose and the metric named by ``fields``; rtg's optional fields
+    (``ferrari_canny``, ``force_closure``, ``grasp_success``, ``object_labels``, ``pose_labels``,
+    ``image_labels``) are imported when the folder has them under those names and left absent otherwise.
+    Other fields (``binary_ims_raw`` …) are ignored. A ``config.json`` (else ``config.yaml``) ``fields`` entry
+    is checked against every file's shape.
+
+    Splits: the folder's ``splits/<name>/`` are copied. With ``object_labels``, the object-wise split is used
+    (computed with ``val_fraction`` and ``split_seed`` together with image-wise and, with ``pose_labels``,
+    pose-wise when the folder stores no split); without them a stored split (``image_wise`` first) is used,
+    else an image-wise split with ``train_pct`` of the datapoints in training is computed. The split used is
+    recorded as ``attrs["split"]`` (how: ``attrs["split_source"]``, one of ``"object_labels"``,
+    ``"folder"``, ``"train_pct"``).
+
+    File attributes come from ``config.json``'s ``"rtg_attrs"`` when present (an rtg export), else Dex-Net
+    defaults (intrinsics unknown = NaN, gripper width 0.05 m as in Dex-Net 2.0's ABB YuMi gripper).
 
     Args:
         folder: the tensor folder.
         out: the ``.h5`` to write.
+        fields: the folder's field names and the metric threshold.
+        train_pct: fraction of datapoints in training for the computed image-wise split, in (0, 1) (used
+            only when the folder has neither object labels nor stored splits).
         overwrite: replace ``out`` if it exists.
         compression: HDF5 compression of the datasets, one of
             :data:`rtg.grasp_net.dataset.COMPRESSIONS` (``None``: uncompressed).
-        val_fraction, split_seed: for the computed splits when the folder has none.
+        val_fraction: held-out fraction of objects / poses / datapoints for the splits computed from object labels.
+        split_seed: seed of the computed splits.
         progress: show a tqdm bar.
 
     Returns:
         Number of datapoints written.
 
     Raises:
-        DatasetFormatError: no tensors, a missing field, a gap in file indices, mismatched counts between fields
-            (the message names the field and file), or a file with a wrong shape.
+        DatasetFormatError: no tensors, a missing required field, a gap in file indices, mismatched counts
+            between fields, a shape that disagrees with rtg's layout or ``config.json``, a truncated or corrupt
+            ``.npz`` (one line naming the file, the field, what was expected and what was found).
+        ConfigError: a bad ``train_pct``.
     """
+    if not (isinstance(train_pct, int | float) and 0.0 < train_pct < 1.0):
+        raise ConfigError(f"train_pct: expected a number in (0, 1), found {train_pct!r}")
     folder = Path(folder)
     if not folder.is_dir():
         raise DatasetFormatError(f"{folder}: expected a Dex-Net tensor folder, found no such directory")
@@ -100,57 +278,95 @@ def import_dexnet(
     files = _scan(tensor_dir)
     if not files:
         raise DatasetFormatError(f"{tensor_dir}: expected tensors named <field>_%05d.npz, found none")
+    # rtg name -> folder name
+    source = {"depth_ims_tf_table": fields.image_field, "hand_poses": fields.pose_field,
+              "robust_ferrari_canny": fields.metric}
     for name in REQUIRED_FIELDS:
-        if name not in files:
+        src = source[name]
+        if src not in files:
             raise DatasetFormatError(
-                f"{tensor_dir}: field {name!r}: expected files {name}_%05d.npz, found none "
+                f"{tensor_dir}: field {src!r}: expected files {src}_%05d.npz, found none "
                 f"(fields present: {', '.join(sorted(files))})"
             )
-    fields = list(REQUIRED_FIELDS) + [n for n in OPTIONAL_FIELDS if n in files]
-    indices = sorted(files["depth_ims_tf_table"])
+    taken = set(source.values())
+    for name in OPTIONAL_FIELDS:
+        if name in files and name not in taken:
+            source[name] = name
+    names = [n for n in (*REQUIRED_FIELDS, *OPTIONAL_FIELDS) if n in source]
+    image_src = fields.image_field
+    indices = sorted(files[image_src])
     if indices != list(range(indices[0], indices[0] + len(indices))):
-        raise DatasetFormatError(f"{tensor_dir}: field 'depth_ims_tf_table': file indices have gaps: {indices}")
-    for name in fields:
-        if sorted(files[name]) != indices:
-            missing = sorted(set(indices) - set(files[name]))
-            extra = sorted(set(files[name]) - set(indices))
+        raise DatasetFormatError(f"{tensor_dir}: field {image_src!r}: file indices have gaps: {indices}")
+    for name in names:
+        src = source[name]
+        if sorted(files[src]) != indices:
+            missing = sorted(set(indices) - set(files[src]))
+            extra = sorted(set(files[src]) - set(indices))
             raise DatasetFormatError(
-                f"{tensor_dir}: field {name!r}: expected files with the indices of depth_ims_tf_table, "
+                f"{tensor_dir}: field {src!r}: expected files with the indices of {image_src}, "
                 f"missing {missing[:5]}, extra {extra[:5]}"
             )
-    config: dict = {}
-    if (folder / "config.json").is_file():
-        try:
-            config = json.loads((folder / "config.json").read_text())
-        except json.JSONDecodeError as exc:
-            raise DatasetFormatError(f"{folder / 'config.json'}: expected JSON: {exc}") from exc
+    config, config_path = _read_config(folder)
+    declared: dict[str, tuple[int, ...]] = {}
+    if isinstance(config.get("fields"), dict):
+        for k, v in config["fields"].items():
+            try:
+                shape = _declared_shape(v)
+            except (TypeError, ValueError) as exc:
+                raise DatasetFormatError(
+                    f"{config_path}: field {k!r}: expected a shape of integers, found {v!r} ({_one_line(exc)})"
+                ) from exc
+            if shape is not None:
+                declared[str(k)] = shape
     attrs = config.get("rtg_attrs", {})
+    if not isinstance(attrs, dict):
+        attrs = {}
+    metric_thresh = fields.metric_thresh
+    if metric_thresh == DEFAULT_METRIC_THRESH and "metric_thresh" in attrs:
+        metric_thresh = float(attrs["metric_thresh"])
     K = np.asarray(attrs.get("camera_intrinsics", np.full((3, 3), np.nan)), dtype=np.float64)
+    generator_config = attrs.get("generator_config")
+    if generator_config is None:
+        generator_config = {"source": "dexnet", "folder": str(folder), "fields": dataclasses.asdict(fields)}
+        if not (fields.rtg_pose_layout and _pose_columns(files[fields.pose_field][indices[0]], fields) == 7):
+            generator_config["hand_poses_columns"] = (
+                f"only columns 2 (depth, from {fields.pose_field}[:, {fields.pose_depth_column}]) and 3 (angle, from "
+                f"{fields.pose_field}[:, {fields.pose_angle_column}]) are imported; columns 0, 1, 4, 5, 6 are 0 "
+                "(unavailable)"
+            )
     writer = GraspDatasetWriter(
         out,
         camera_intrinsics=K,
         gripper_width=float(attrs.get("gripper_width", 0.05)),
-        generator_config=attrs.get("generator_config", {"source": "dexnet", "folder": str(folder)}),
+        generator_config=generator_config,
         seed=int(attrs.get("seed", 0)),
-        metric_thresh=float(attrs.get("metric_thresh", DEFAULT_METRIC_THRESH)),
-        include_grasp_success="grasp_success" in fields,
+        metric_thresh=metric_thresh,
+        fields=names,
         compression=compression,
         overwrite=overwrite,
     )
+    obj_parts: list[np.ndarray] = []
     try:
         for k in tqdm(indices, desc="import-dexnet", unit="file", disable=not progress):
             shard = {}
-            for name in fields:
-                shard[name] = _fit_dtype(_load_npz(files[name][k]), name, files[name][k])
+            for name in names:
+                src, path = source[name], files[source[name]][k]
+                a = _load_npz(path, src)
+                _check_declared(a, src, declared, path, config_path)
+                if name == "hand_poses":
+                    a = _pose_to_rtg(a, fields, path)
+                shard[name] = _fit_dtype(a, name, path, src)
             counts = {n: len(a) for n, a in shard.items()}
             if len(set(counts.values())) != 1:
                 ref = counts["depth_ims_tf_table"]
                 bad = next(n for n, c in counts.items() if c != ref)
                 raise DatasetFormatError(
-                    f"{files[bad][k]}: field {bad!r}: expected {ref} datapoints like "
-                    f"{files['depth_ims_tf_table'][k].name}, found {counts[bad]}"
+                    f"{files[source[bad]][k]}: field {source[bad]!r}: expected {ref} datapoints like "
+                    f"{files[image_src][k].name}, found {counts[bad]}"
                 )
             writer.append_shard(shard, shard_id=k)
+            if "object_labels" in shard:
+                obj_parts.append(shard["object_labels"])
         splits_dir = folder / "splits"
         stored = {}
         if splits_dir.is_dir():
@@ -160,12 +376,23 @@ def import_dexnet(
                     p = d / f"{part}.npz"
                     if not p.is_file():
                         raise DatasetFormatError(f"{d}: split {d.name!r}: expected {part}.npz, found none")
-                    parts.append(_load_npz(p).astype(np.int64).reshape(-1))
+                    parts.append(_load_npz(p, f"splits/{d.name}/{part}").astype(np.int64).reshape(-1))
                 stored[d.name] = (parts[0], parts[1])
         if stored:
             writer.store_splits(stored)
+        if "object_labels" in names:
+            if not stored:
+                writer.write_splits(val_fraction=val_fraction, seed=split_seed)
+            elif "object_wise" not in stored:
+                obj = np.concatenate(obj_parts)
+                writer.store_splits({"object_wise": compute_split(
+                    "object_wise", obj, np.zeros_like(obj), val_fraction=val_fraction, seed=split_seed)})
+            writer.record_split("object_wise", "object_labels")
+        elif stored:
+            writer.record_split("image_wise" if "image_wise" in stored else next(iter(stored)), "folder")
         else:
-            writer.write_splits(val_fraction=val_fraction, seed=split_seed)
+            writer.store_splits({"image_wise": _image_wise_split(writer.num_rows, train_pct, split_seed)})
+            writer.record_split("image_wise", "train_pct")
         return writer.num_rows
     except BaseException:
         writer.close()
@@ -173,6 +400,11 @@ def import_dexnet(
         raise
     finally:
         writer.close()
+
+
+def _pose_columns(path: Path, fields: DexNetFields) -> int:
+    a = _load_npz(path, fields.pose_field)
+    return int(a.shape[1]) if a.ndim == 2 else -1
 
 
 def export_dexnet(

@@ -8,16 +8,17 @@ dataset                    shape, dtype            meaning
 ``depth_ims_tf_table``     (N, 32, 32, 1) float32  depth crop, metres, grasp-centred, jaw axis = middle row
 ``hand_poses``             (N, 7) float32          v, u, z (m), θ (rad), v − cy, u − cx, jaw width (px)
 ``robust_ferrari_canny``   (N,) float32            robust ε; label = value > ``attrs["metric_thresh"]``
-``ferrari_canny``          (N,) float32            non-robust ε
-``force_closure``          (N,) uint8              1 when the contacts are in force closure
+``ferrari_canny``          (N,) float32, optional  non-robust ε
+``force_closure``          (N,) uint8, optional    1 when the contacts are in force closure
 ``grasp_success``          (N,) uint8, optional    physics label from a simulated close-and-lift
-``object_labels`` …        (N,) int32              ``object_labels``, ``pose_labels``, ``image_labels``
+``object_labels`` …        (N,) int32, optional    ``object_labels``, ``pose_labels``, ``image_labels``
 ``splits/<name>/…``        (M,) int64              ``train_indices``, ``val_indices``
 =========================  ======================  ====================================================
 
 File attributes: ``format_version``, ``metric_thresh``, ``camera_intrinsics`` ((3, 3) float64, NaN when
 unknown, e.g. an imported Dex-Net folder), ``gripper_width`` (m), ``generator_config`` (JSON text), ``seed``,
-plus the commit counters that make appending crash-safe: ``num_rows`` (rows committed) and ``num_shards``
+optionally ``split`` / ``split_source`` (the split an import chose for training and why), plus the commit
+counters that make appending crash-safe: ``num_rows`` (rows committed) and ``num_shards``
 (shards committed; the ids of committed shards in the ``shard_ids`` dataset, their end rows in
 ``shard_ends``).
 """
@@ -36,6 +37,7 @@ __all__ = [
     "FIELDS",
     "REQUIRED_FIELDS",
     "OPTIONAL_FIELDS",
+    "GENERATED_FIELDS",
     "LABEL_FIELDS",
     "SPLIT_NAMES",
     "field_spec",
@@ -70,15 +72,19 @@ FIELDS: tuple[FieldSpec, ...] = (
     FieldSpec("depth_ims_tf_table", (IMAGE_SIZE, IMAGE_SIZE, 1), np.dtype(np.float32)),
     FieldSpec("hand_poses", (7,), np.dtype(np.float32)),
     FieldSpec("robust_ferrari_canny", (), np.dtype(np.float32)),
-    FieldSpec("ferrari_canny", (), np.dtype(np.float32)),
-    FieldSpec("force_closure", (), np.dtype(np.uint8)),
+    FieldSpec("ferrari_canny", (), np.dtype(np.float32), required=False),
+    FieldSpec("force_closure", (), np.dtype(np.uint8), required=False),
     FieldSpec("grasp_success", (), np.dtype(np.uint8), required=False),
-    FieldSpec("object_labels", (), np.dtype(np.int32)),
-    FieldSpec("pose_labels", (), np.dtype(np.int32)),
-    FieldSpec("image_labels", (), np.dtype(np.int32)),
+    FieldSpec("object_labels", (), np.dtype(np.int32), required=False),
+    FieldSpec("pose_labels", (), np.dtype(np.int32), required=False),
+    FieldSpec("image_labels", (), np.dtype(np.int32), required=False),
 )
 REQUIRED_FIELDS: tuple[str, ...] = tuple(f.name for f in FIELDS if f.required)
+"""Fields every file holds: what training needs (image, gripper pose, robust metric)."""
 OPTIONAL_FIELDS: tuple[str, ...] = tuple(f.name for f in FIELDS if not f.required)
+"""Fields a file may lack (an imported Dex-Net folder without them): absent, never filled in."""
+GENERATED_FIELDS: tuple[str, ...] = tuple(f.name for f in FIELDS if f.name != "grasp_success")
+"""Fields rtg's generator always writes (``grasp_success`` only with physics labels)."""
 LABEL_FIELDS: tuple[str, ...] = ("robust_ferrari_canny", "ferrari_canny", "force_closure", "grasp_success")
 """Fields a training label can be derived from (thresholded at ``metric_thresh`` for the ε metrics)."""
 

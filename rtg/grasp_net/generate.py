@@ -281,12 +281,12 @@ def _shard_rng(config: GenerateConfig, index: int) -> np.random.Generator:
 
 
 def _empty_arrays(physics: bool) -> dict[str, np.ndarray]:
-    from rtg.grasp_net.format import FIELDS
+    from rtg.grasp_net.format import FIELDS, GENERATED_FIELDS
 
     return {
         f.name: np.zeros((0, *f.shape), dtype=f.dtype)
         for f in FIELDS
-        if f.required or (physics and f.name == "grasp_success")
+        if f.name in GENERATED_FIELDS or (physics and f.name == "grasp_success")
     }
 
 

@@ -92,9 +92,9 @@ def test_import_real_style_folder(tmp_path: Path, flat: bool) -> None:
 
 def test_import_errors_say_which(tmp_path: Path) -> None:
     src = _write_dexnet_folder(tmp_path / "d", [100, 50])
-    (src / "tensors" / "pose_labels_00000.npz").unlink()
-    (src / "tensors" / "pose_labels_00001.npz").unlink()
-    with pytest.raises(DatasetFormatError, match="'pose_labels'.*found none"):
+    (src / "tensors" / "hand_poses_00000.npz").unlink()  # a required field (optional ones may be absent)
+    (src / "tensors" / "hand_poses_00001.npz").unlink()
+    with pytest.raises(DatasetFormatError, match="'hand_poses'.*found none"):
         import_dexnet(src, tmp_path / "x.h5", progress=False)
     assert not (tmp_path / "x.h5").exists()
 
