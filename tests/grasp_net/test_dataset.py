@@ -161,7 +161,9 @@ def test_reader_bad_inputs_name_file_field_expected_found(tmp_path: Path) -> Non
             edit(f)
         return p
 
-    _expect_error(variant("missing.h5", lambda f: f.__delitem__("ferrari_canny")), "'ferrari_canny'", "missing")
+    _expect_error(variant("missing.h5", lambda f: f.__delitem__("hand_poses")), "'hand_poses'", "missing")
+    with GraspDatasetReader(variant("optional.h5", lambda f: f.__delitem__("ferrari_canny"))) as r:
+        assert "ferrari_canny" not in r.fields  # an optional field may be absent
 
     def wrong_dtype(f):
         a = f["hand_poses"][()]
