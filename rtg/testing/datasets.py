@@ -7,13 +7,15 @@ wide one, so a small network learns the label in a few epochs. Importing this mo
 
 from __future__ import annotations
 
+import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from rtg.grasp_net.dataset import GraspDatasetWriter
 
-__all__ = ["K_TEST", "synthetic_shard", "make_dataset"]
+__all__ = ["K_TEST", "synthetic_shard", "make_dataset", "write_dexnet_folder"]
 
 K_TEST = np.array([[525.0, 0.0, 320.0], [0.0, 525.0, 240.0], [0.0, 0.0, 1.0]])
 """(3, 3) intrinsics written into the synthetic datasets (640 x 480, fx = fy = 525 px)."""
@@ -81,3 +83,64 @@ def make_dataset(path: Path, *, n_shards: int = 3, rows: int = 100, seed: int = 
         w.write_splits()
     return path
 
+
+
+def write_dexnet_folder(
+    root: Path,
+    counts: Sequence[int],
+    *,
+    names: Mapping[str, str] | None = None,
+    flat: bool = False,
+    config: str | None = "json",
+    splits: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    seed: int = 0,
+) -> dict[str, np.ndarray]:
+    """Write a Dex-Net tensor folder from :func:`synthetic_shard` rows, one ``<field>_%05d.npz`` per count.
+
+    Args:
+        root: the folder (created).
+        counts: datapoints per tensor file.
+        names: ``{synthetic field: folder field name}``, only these fields are written (default: image, pose,
+            robust metric and object labels under their Dex-Net 2.0 names).
+        flat: the legacy layout (tensors directly in ``root``, no config file).
+        config: ``"json"`` (autolab's ``config.json`` with ``datapoints_per_file`` and ``fields``), ``"yaml"``
+            (the same as ``config.yaml``) or None.
+        splits: ``{name: (train_indices, val_indices)}`` written as ``splits/<name>/*.npz``.
+        seed: of the rows.
+
+    Returns:
+        ``{folder field name: (N, ...) array}``: everything written, concatenated over the files.
+    """
+    names = dict(names or {k: k for k in ("depth_ims_tf_table", "hand_poses", "robust_ferrari_canny",
+                                          "object_labels")})
+    rng = np.random.default_rng(seed)
+    tdir = root if flat else root / "tensors"
+    tdir.mkdir(parents=True, exist_ok=True)
+    parts: dict[str, list[np.ndarray]] = {v: [] for v in names.values()}
+    for k, m in enumerate(counts):
+        shard = synthetic_shard(rng, m)
+        for src, name in names.items():
+            np.savez_compressed(tdir / f"{name}_{k:05d}.npz", shard[src])
+            parts[name].append(shard[src])
+    written = {k: np.concatenate(v) for k, v in parts.items()}
+    if config is not None and not flat:
+        fields = {}
+        for name, a in written.items():
+            if a.ndim == 4:
+                h, w, c = a.shape[1:]
+                fields[name] = {"dtype": a.dtype.name, "height": h, "width": w, "channels": c}
+            else:
+                fields[name] = {"dtype": a.dtype.name, **({"height": a.shape[1]} if a.ndim == 2 else {})}
+        doc = {"datapoints_per_file": int(max(counts)), "fields": fields}
+        if config == "json":
+            (root / "config.json").write_text(json.dumps(doc))
+        else:
+            import yaml
+
+            (root / "config.yaml").write_text(yaml.safe_dump(doc))
+    for name, (train, val) in (splits or {}).items():
+        d = root / "splits" / name
+        d.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(d / "train_indices.npz", np.asarray(train))
+        np.savez_compressed(d / "val_indices.npz", np.asarray(val))
+    return written
