@@ -37,7 +37,7 @@ COMMANDS: tuple[Command, ...] = (
     Command(("demo",), "one full reach-to-grasp episode with the shipped model: report + video", "demo"),
     Command(("render",), "render one seeded scene to PNG (rgb, depth, segmentation)", "render"),
     Command(("dataset", "generate"), "generate a Dex-Net-format HDF5 grasp dataset in simulation", "dataset_generate"),
-    Command(("dataset", "import-dexnet"), "Dex-Net 2.0 tensor folder -> HDF5", "dataset_import"),
+    Command(("dataset", "import-dexnet"), "Dex-Net tensor folder -> HDF5", "dataset_import"),
     Command(("dataset", "export-dexnet"), "HDF5 -> Dex-Net 2.0 tensor folder", "dataset_export"),
     Command(("dataset", "check"), "fields, shapes, NaN/Inf, label balance of an HDF5 dataset", "dataset_check"),
     Command(("train",), "train a GQ-CNN from an HDF5 dataset (SGD with momentum)", "train"),

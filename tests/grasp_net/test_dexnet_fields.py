@@ -128,3 +128,18 @@ def test_fields_validate() -> None:
         DexNetFields(pose_field="depth_ims_tf_table")
     with pytest.raises(ConfigError, match="two different"):
         DexNetFields(pose_angle_column=2)
+
+
+def test_other_pose_columns_take_depth_and_angle_only(tmp_path: Path) -> None:
+    names = {k: k for k in list(_RTG)[:3]}
+    written = write_dexnet_folder(tmp_path / "d", [60], names=names)
+    pose = written["hand_poses"]
+    grasps = np.column_stack([pose[:, 0], pose[:, 3], pose[:, 2], pose[:, 6]])  # angle in 1, depth in 2
+    np.savez_compressed(tmp_path / "d" / "tensors" / "hand_poses_00000.npz", grasps)
+    (tmp_path / "d" / "config.json").unlink()
+    _import(tmp_path / "d", tmp_path / "d.h5", "--pose-angle-column", "1")
+    with GraspDatasetReader(tmp_path / "d.h5") as r:
+        got = r.read("hand_poses")
+        np.testing.assert_array_equal(got[:, 2:4], pose[:, 2:4])
+        assert not got[:, [0, 1, 4, 5, 6]].any()  # unavailable, stored as 0 and said so
+        assert "unavailable" in r.generator_config["hand_poses_columns"]
