@@ -26,8 +26,10 @@ def run(args: argparse.Namespace) -> int:
     rep = dataset_report(args.h5)
     if args.json:
         write_json(rep, args.json)
-    print(f"{rep['path']}: {rep['num_rows']} datapoints, {rep['num_objects']} objects, "
-          f"{rep['num_poses']} poses, {rep['num_images']} images")
+    counts = ", ".join(f"{rep['num_' + k]} {k}" if rep["num_" + k] is not None else f"{k} unlabelled"
+                       for k in ("objects", "poses", "images"))
+    print(f"{rep['path']}: {rep['num_rows']} datapoints, {counts}"
+          + (f"; split used: {rep['split_used']}" if rep["split_used"] else ""))
     bad = 0
     for name, f in rep["fields"].items():
         print(f"  {name:<22} {str(tuple(f['shape'])):<20} {f['dtype']:<8} NaN {f['nan']}  Inf {f['inf']}")

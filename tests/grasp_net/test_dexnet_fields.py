@@ -71,6 +71,7 @@ def test_legacy_flat_folder(tmp_path: Path) -> None:
     assert rep["split"] == "image_wise" and rep["split_source"] == "train_pct"
     assert (rep["num_train"], rep["num_val"]) == (180, 20)  # gqcnn's train_pct 0.9
     _assert_exact(tmp_path / "f.h5", written, _RTG)
+    assert main(["dataset", "check", str(tmp_path / "f.h5")]) == 0  # absent label fields are reported as such
     _train(tmp_path / "f.h5", tmp_path, "image_wise")
 
 
