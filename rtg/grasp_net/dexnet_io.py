@@ -1,9 +1,10 @@
-"""Import and export Dex-Net 2.0 tensor folders.
+"""Import and export Dex-Net tensor folders.
 
-A Dex-Net 2.0 folder is ``config.json``, ``tensors/<field>_%05d.npz`` (the array under key ``arr_0``,
-1000 datapoints per file) and ``splits/<name>/{train,val}_indices.npz``. The legacy flat layout keeps the
-tensor files directly in the folder. Export stores rtg's file attributes in ``config.json`` under
-``"rtg_attrs"``, so HDF5 → folder → HDF5 is exact.
+A Dex-Net folder (autolab's TensorDataset layout) is ``config.json`` (``datapoints_per_file``, ``fields``),
+``tensors/<field>_%05d.npz`` (the array under key ``arr_0``, 1000 datapoints per file) and
+``splits/<name>/{train,val}_indices.npz``. The legacy flat layout keeps the tensor files directly in the folder.
+Import reads the fields :class:`DexNetFields` names (Dex-Net 2.0's by default). Export stores rtg's file
+attributes in ``config.json`` under ``"rtg_attrs"``, so HDF5 → folder → HDF5 is exact.
 """
 
 from __future__ import annotations
