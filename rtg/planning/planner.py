@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspSearchConfig, plan_grasp
-from rtg.camera import check_depth, check_intrinsics, check_intrinsics_for_image
+from rtg.camera import backproject_pixels, check_depth, check_intrinsics, check_intrinsics_for_image
 from rtg.detect.discovery import DiscoveryConfig, GrabCutDiscovery
 from rtg.detect.geometry import Plane
 from rtg.detect.query import Query, select
@@ -133,7 +133,6 @@ class Located:
         reason: why there is no target (None when there is one).
         query: the query's description.
         timings: seconds per stage run: ``validate``, ``discover``, ``select``.
-        plane: the supporting table's plane in the camera frame (None when it was not found).
         table: the supporting table (:class:`rtg.detect.TableEstimate`: plane, inlier mask, extent, hull);
             None when it was not found.
     """
@@ -143,8 +142,12 @@ class Located:
     reason: str | None
     query: str
     timings: dict[str, float] = field(default_factory=dict)
-    plane: Plane | None = None
     table: TableEstimate | None = None
+
+    @property
+    def plane(self) -> Plane | None:
+        """The supporting table's plane in the camera frame (None when no table was found)."""
+        return None if self.table is None else self.table.plane
 
 
 @dataclass(frozen=True, eq=False)
@@ -436,8 +439,7 @@ class Planner:
         center = np.asarray(loc.target.centroid_cam, dtype=np.float64)
         if not np.all(np.isfinite(center)):  # no 3-D centroid: the mean of the target's valid points
             v, u = np.nonzero(loc.target.mask & np.isfinite(depth))
-            z = depth[v, u].astype(np.float64)
-            center = np.array([np.mean((u - K[0, 2]) * z / K[0, 0]), np.mean((v - K[1, 2]) * z / K[1, 1]), np.mean(z)])
+            center = backproject_pixels(np.column_stack([u, v]), depth[v, u], K).mean(axis=0)
         return top_down_view(depth, K, loc.plane.normal, loc.plane.offset, center,
                              distance=self.config.virtual_distance, focal=self.config.train_fx,
                              shape=(480, 640))
@@ -463,8 +465,7 @@ class Planner:
         def done(reason: str | None, dets: list[Detection], target: Detection | None = None) -> Located:
             f = found[0]
             return Located(detections=list(dets), target=target, reason=reason, query=q.describe(),
-                           timings=dict(timings), plane=None if f is None else f.plane,
-                           table=None if f is None else f.table)
+                           timings=dict(timings), table=None if f is None else f.table)
 
         if not np.isfinite(depth).any():
             return done("the depth image has no valid pixel (all zero / NaN)", [])

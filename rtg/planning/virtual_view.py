@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from rtg.camera import backproject_pixels
 from rtg.errors import InputError
 
 __all__ = ["VirtualView", "top_down_view", "view_tilt_deg"]
@@ -142,8 +143,7 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
     H, W = depth.shape
     valid = np.isfinite(depth) & (depth > 0)
     v, u = np.nonzero(valid)
-    z = depth[v, u]
-    pts = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z])
+    pts = backproject_pixels(np.column_stack([u, v]), depth[v, u], K)
     pv = (pts - C_v) @ R  # real → virtual: R^T (p − C_v), row-wise
     pixels = np.full((H, W, 2), -1, np.int64)
     out = np.full(h * w, np.inf)
