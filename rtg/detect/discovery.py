@@ -172,7 +172,7 @@ class GrabCutDiscovery:
                 f"< {cfg.max_depth_m} m)"))
         flying = None
         if cfg.flying_pixel_filter:
-            flying = flying_pixels(depth, valid, cfg.depth_jump_m, cfg.depth_jump_rel)
+            flying = flying_pixels(depth, valid, *cfg.depth_jump)
             valid &= ~flying
         depth = np.where(valid, depth, np.float32(np.nan))
         points = backproject_image(depth, K)
@@ -320,7 +320,7 @@ class GrabCutDiscovery:
         zmax = cv2.dilate(np.nan_to_num(zr, nan=-np.inf), k)
         zmin = cv2.erode(np.nan_to_num(zr, nan=np.inf), k)
         h = height[y0:y1, x0:x1]
-        thr = np.maximum(cfg.depth_jump_m, cfg.depth_jump_rel * np.nan_to_num(z, nan=0.0))
+        thr = np.maximum(cfg.depth_jump[0], cfg.depth_jump[1] * np.nan_to_num(z, nan=0.0))
         with np.errstate(invalid="ignore"):
             above = (~reg & (h >= cfg.max_height_m) & (h < cfg.max_height_m + 0.1)
                      & (z <= zmax + thr) & (z >= zmin - thr))
@@ -370,7 +370,7 @@ class GrabCutDiscovery:
         """(H, W) bool: pixels farther than a 4-neighbour by more than the step threshold."""
         cfg = self.config
         z = depth
-        thr = np.maximum(cfg.depth_jump_m, cfg.depth_jump_rel * np.nan_to_num(z, nan=0.0))
+        thr = np.maximum(cfg.depth_jump[0], cfg.depth_jump[1] * np.nan_to_num(z, nan=0.0))
         far = np.zeros(z.shape, dtype=bool)
         with np.errstate(invalid="ignore"):
             dv = z[1:, :] - z[:-1, :]  # >0: lower pixel is farther

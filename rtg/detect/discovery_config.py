@@ -29,9 +29,8 @@ class DiscoveryConfig:
         open_radius_px: radius of the morphological opening of the seed mask, pixels (0 = none).
         hole_bridge_px: depth holes that a closing of this radius (pixels) fills join the seed mask, so that
             a band without depth does not cut an object in two (0 = off).
-        depth_jump_m: an occluding contour is a depth step larger than
-            ``max(depth_jump_m, depth_jump_rel * z)`` between 4-neighbours, metres.
-        depth_jump_rel: relative part of the step threshold (per metre of depth).
+        depth_jump: ``(absolute, relative)``: an occluding contour is a depth step larger than
+            ``max(absolute, relative * z)`` between 4-neighbours (metres, and metres per metre of depth).
         split_by_color: split regions holding two distinct hues (needs rgb).
         color_split_distance: minimum distance between the two k-means centres in the chromaticity plane
             (unit hue vector × min(chroma, 40), CIE-Lab units) for a colour split.
@@ -93,8 +92,7 @@ class DiscoveryConfig:
     min_area_px: int = 60
     open_radius_px: int = 1
     hole_bridge_px: int = 4
-    depth_jump_m: float = 0.015
-    depth_jump_rel: float = 0.02
+    depth_jump: tuple[float, float] = (0.015, 0.02)
     split_by_color: bool = True
     color_split_distance: float = 20.0
     color_min_fraction: float = 0.04
@@ -130,7 +128,6 @@ class DiscoveryConfig:
             "max_depth_m",
             "plane_threshold_m",
             "min_height_m",
-            "depth_jump_m",
             "color_split_distance",
             "normal_image_height_m",
             "height_noise_factor",
@@ -163,7 +160,13 @@ class DiscoveryConfig:
             raise ConfigError(
                 f"DiscoveryConfig.max_height_m: expected > min_height_m={self.min_height_m}, found {self.max_height_m}"
             )
-        for name in ("depth_jump_rel", "margin_frac"):
+        jump = self.depth_jump
+        if not (isinstance(jump, tuple) and len(jump) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in jump)
+                and jump[0] > 0 and 0 <= jump[1] <= 1):
+            raise ConfigError(
+                f"DiscoveryConfig.depth_jump: expected (absolute > 0 m, relative in [0, 1]), found {jump!r}")
+        for name in ("margin_frac",):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and 0 <= v <= 1):
                 raise ConfigError(f"DiscoveryConfig.{name}: expected a number in [0, 1], found {v!r}")

@@ -63,8 +63,7 @@ class TableSettings(Protocol):
     ransac_samples: int
     max_height_m: float
     min_height_m: float
-    depth_jump_m: float
-    depth_jump_rel: float
+    depth_jump: tuple[float, float]
     max_planes: int
     depth_noise_rel: float
     normal_tolerance_deg: float
@@ -338,7 +337,7 @@ def find_supporting_table(points: np.ndarray, valid: np.ndarray, K: np.ndarray, 
     H, W = valid.shape
     n_valid = int(valid.sum())
     s = max(1, min(int(round(np.sqrt(H * W / _WORK_CELLS))), H // 4, W // 4)) if min(H, W) >= 4 else 1
-    pw, okw = _block_points(points, valid, s, config.depth_jump_m, config.depth_jump_rel)
+    pw, okw = _block_points(points, valid, s, *config.depth_jump)
     h, w = okw.shape
     nw = _normals(pw)
     okw &= np.isfinite(nw).all(axis=-1)

@@ -27,10 +27,10 @@ def _strict(path: Path) -> object:
 
 @pytest.fixture(scope="module")
 def tiny_dataset(tmp_path_factory) -> Path:
-    """``rtg dataset generate`` with one object, one pose, four grasps (its ``--json`` is checked too)."""
+    """``rtg dataset generate`` with one object, two poses, four grasps each (its ``--json`` is checked too)."""
     folder = tmp_path_factory.mktemp("data")
     out = folder / "tiny.h5"
-    assert main(["dataset", "generate", "--out", str(out), "--split", "primitives", "--objects", "1", "--poses", "1",
+    assert main(["dataset", "generate", "--out", str(out), "--split", "primitives", "--objects", "1", "--poses", "2",
                  "--grasps-per-image", "4", "--no-progress", "--json", str(folder / "generate.json")]) == 0
     _strict(folder / "generate.json")
     return out
@@ -66,6 +66,10 @@ COMMANDS = {
     "episodes": ["episodes", "--n", "1", "--budget", "2", "--max-objects", "1", "--quiet"],
     "bench bo-functions": ["bench", "bo-functions", "--functions", "branin", "--methods", "random", "--seeds", "1",
                            "--budget-factors", "1", "--no-overhead", "--quiet"],
+    "bench bo --hand barrett": ["bench", "bo", "--hand", "barrett", "--objects", "cuboid", "--methods", "random",
+                                "--repeats", "1", "--budget", "4", "--grid-2d", "3", "--off-grid-points", "1",
+                                "--no-overhead", "--quiet"],
+    "bench bo-barrett-physics": ["bench", "bo-barrett-physics", "--objects", "cuboid", "--grid", "3", "--every", "2"],
     "bench stream": ["bench", "stream", "--synthetic-gib", "0.003", "--delete-synthetic", "--read-batches", "2",
                      "--train-steps", "2", "--eval-rows", "128", "--repeats", "1", "--caches", "cold"],
 }
@@ -78,6 +82,10 @@ def test_command_json_is_strict(name: str, tmp_path: Path, capsys) -> None:
         argv += ["--out", str(tmp_path / "episodes")]
     if name == "bench stream":
         argv += ["--synthetic-out", str(tmp_path / "synthetic.h5")]
+    if name == "bench bo --hand barrett":
+        argv += ["--barrett-grid-dir", str(tmp_path / "grids")]
+    if name == "bench bo-barrett-physics":
+        argv += ["--grid-dir", str(tmp_path / "grids")]
     assert main([*argv, "--json", str(tmp_path / "out.json")]) == 0
     doc = _strict(tmp_path / "out.json")
     assert isinstance(doc, dict) and doc
@@ -106,3 +114,15 @@ def test_dataset_check_and_evaluate_net_json_are_strict(tiny_dataset: Path, tmp_
     assert main(["evaluate-net", "--model", str(data_path(*SHIPPED_CHECKPOINT)), "--data", str(tiny_dataset),
                  "--split", "all", "--json", str(tmp_path / "eval.json")]) == 0
     _strict(tmp_path / "eval.json")
+
+
+def test_train_and_sweep_reports_are_strict(tiny_dataset: Path, tmp_path: Path) -> None:
+    """``rtg train`` writes report.json and ``rtg train --sweep`` sweep.json (neither has ``--json``)."""
+    common = ["--data", str(tiny_dataset), "--epochs", "1", "--batch-size", "2", "--arch", "gqcnn-cpu-tiny",
+              "--split", "image_wise"]
+    assert main(["train", *common, "--out", str(tmp_path / "run")]) == 0
+    report = _strict(tmp_path / "run" / "report.json")
+    assert isinstance(report, dict) and report["history"]
+    assert main(["train", *common, "--out", str(tmp_path / "sweep"), "--sweep", "lr=0.005,0.01"]) == 0
+    sweep = _strict(tmp_path / "sweep" / "sweep.json")
+    assert isinstance(sweep, dict) and sweep
