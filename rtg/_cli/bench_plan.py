@@ -3,7 +3,8 @@
 JSON keys: ``searches`` ({search: median seconds per stage: ``load``, ``validate``, ``discover``, ``select``,
 ``view`` (top-down view only), ``search``, ``pose``, ``total``}), ``model_load_seconds`` (torch import +
 checkpoint load, paid once per process), ``grasps_found`` and ``top_down_views`` (scenes with a grasp, and
-scenes planned in the virtual top-down view, per search), ``config``.
+scenes planned in the virtual top-down view, per search), ``quality`` (per search: the network's quality of
+the grasp found, ``mean`` and ``per_scene``), ``config``.
 """
 
 from __future__ import annotations

@@ -39,7 +39,9 @@ def _write_scene(seed: int, folder: Path, scene: str) -> tuple[Path, Path, Path]
 def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei", "random", "cem"),
                        budget: int = 50, seed: int = 0, scene: str = "tabletop") -> dict[str, Any]:
     """Median ``timings`` per search over ``scenes`` scenes; keys ``searches`` ({search: {stage: s}}),
-    ``model_load_seconds``, ``grasps_found`` and ``top_down_views`` per search, ``config``.
+    ``model_load_seconds``, ``grasps_found`` and ``top_down_views`` per search, ``quality`` per search (the
+    network's quality of the grasp found: ``mean`` over the scenes with a grasp, ``per_scene``, NaN without
+    one), ``config``.
 
     Args:
         scenes: 640×480 World scenes planned on (3 test objects each); scene i uses seed ``seed + i``.
@@ -58,18 +60,21 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
 
     out: dict[str, Any] = {"config": {"scenes": scenes, "budget": budget, "seed": seed, "searches": list(searches),
                                       "scene": scene},
-                           "model_load_seconds": load_s, "searches": {}, "grasps_found": {}, "top_down_views": {}}
+                           "model_load_seconds": load_s, "searches": {}, "grasps_found": {}, "top_down_views": {},
+                           "quality": {}}
     with tempfile.TemporaryDirectory() as tmp:
         files = [_write_scene(seed + i, Path(tmp), scene) for i in range(scenes)]
         for s in searches:
-            rows, found, top = [], 0, 0
+            rows, found, top, quality = [], 0, 0, []
             for i, (d, c, k) in enumerate(files):
                 r, _ = plan_files(d, k, c, model=model, search=s, budget=budget, rng=i)
                 rows.append(r.timings)
                 found += int(r.grasp is not None)
+                quality.append(np.nan if r.quality is None else float(r.quality))
                 top += int(r.view == "top_down")
             out["top_down_views"][s] = top
             keys = sorted({k for t in rows for k in t})
             out["searches"][s] = {k: float(np.median([t.get(k, 0.0) for t in rows])) for k in keys}
             out["grasps_found"][s] = found
+            out["quality"][s] = {"mean": float(np.nanmean(quality)) if found else None, "per_scene": quality}
     return out

@@ -34,6 +34,8 @@ from rtg.errors import ConfigError, InputError, SearchError
 __all__ = ["GPConfig", "GaussianProcess", "as_bounds"]
 
 _SQRT5 = np.sqrt(5.0)
+_potrf = scipy.linalg.lapack.dpotrf
+_potrs = scipy.linalg.lapack.dpotrs
 _LOG2PI = np.log(2.0 * np.pi)
 
 
@@ -234,21 +236,18 @@ class GaussianProcess:
 
     def _cholesky(self, K: np.ndarray) -> tuple[np.ndarray, float]:
         """Lower Cholesky factor of K (+ escalating jitter) and the absolute jitter used."""
-        scale = max(float(np.mean(np.diag(K))), 1e-300)
+        scale = max(float(K.diagonal().mean()), 1e-300)
         jitter = 0.0
         rel = self.config.jitter_initial
         n = K.shape[0]
         while True:
-            try:
-                L = scipy.linalg.cholesky(K + jitter * np.eye(n), lower=True, check_finite=False)
-                dmin = float(np.min(np.diag(L))) if n else 1.0
+            # LAPACK's potrf directly (what scipy.linalg.cholesky calls, without its per-call dispatch)
+            L, info = _potrf(K if jitter == 0.0 else K + jitter * np.eye(n), lower=1, clean=1)
+            if info == 0:
+                dmin = float(L.diagonal().min()) if n else 1.0
                 # numerically singular (a pivot at round-off level): treat as a failure and add jitter
                 if dmin * dmin > 1e-13 * scale:
                     return L, jitter
-            except np.linalg.LinAlgError:
-                pass
-            except scipy.linalg.LinAlgError:
-                pass
             if rel > self.config.jitter_max:
                 raise SearchError(
                     f"GP covariance is not positive definite even with jitter {jitter:.3g} "
@@ -293,12 +292,13 @@ class GaussianProcess:
             e = np.exp(-_SQRT5 * r)
             Ks = s2 * (1.0 + _SQRT5 * r + (5.0 / 3.0) * r2) * e
             dk_fac = s2 * (5.0 / 3.0) * (1.0 + _SQRT5 * r) * e  # dk/dlogℓᵢ = fac · Dᵢ²
-        K = Ks + sn2 * np.eye(n)
+        K = Ks.copy()
+        K[np.diag_indices(n)] += sn2
         try:
             L, _ = self._cholesky(K)
         except SearchError:
             return (-1e25, np.zeros_like(theta)) if grad else -1e25
-        alpha = scipy.linalg.cho_solve((L, True), yt, check_finite=False)
+        alpha, _ = _potrs(L, yt, lower=1)
         lml = -0.5 * float(yt @ alpha) - float(np.sum(np.log(np.diag(L)))) - 0.5 * n * _LOG2PI
         lp, glp = 0.0, np.zeros_like(theta)
         if include_prior and self.config.lengthscale_prior is not None:
@@ -311,8 +311,8 @@ class GaussianProcess:
         Kinv, info = scipy.linalg.lapack.dpotri(L, lower=1)  # K⁻¹ from the factor (lower triangle only)
         if info != 0:
             Kinv = scipy.linalg.cho_solve((L, True), np.eye(n), check_finite=False)
-        else:
-            Kinv = np.tril(Kinv) + np.tril(Kinv, -1).T
+        else:  # potri fills the lower triangle; the upper one is L's, which potrf(clean=1) left zero
+            Kinv = Kinv + np.tril(Kinv, -1).T
         W = np.outer(alpha, alpha) - Kinv  # dLML/dθ = ½ tr(W dK/dθ) = ½ Σ W ∘ dK
         g = np.empty_like(theta)
         WF = W * dk_fac

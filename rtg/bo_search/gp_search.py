@@ -25,6 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.special import ndtr
+import scipy.optimize
 from scipy.stats import norm, qmc, rankdata, yeojohnson
 
 from rtg.bo_search.acquisition import expected_improvement, srinivas_beta, ucb
@@ -33,7 +34,7 @@ from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import Search
 from rtg.errors import ConfigError
 
-__all__ = ["GPUCB", "ExpectedImprovement", "imse_points", "warp_outputs", "WARPS", "UNINFORMED"]
+__all__ = ["GPUCB", "ExpectedImprovement", "imse_points", "warp_outputs", "yeojohnson_mle", "WARPS", "UNINFORMED"]
 
 WARPS = ("none", "rank", "power")
 UNINFORMED = ("acquisition", "imse")
@@ -63,9 +64,60 @@ def warp_outputs(y: np.ndarray, kind: str) -> np.ndarray:
             return y
         z = (y - np.mean(y)) / sd
         with np.errstate(all="ignore"):
-            w, _ = yeojohnson(z)
+            w = yeojohnson(z, lmbda=yeojohnson_mle(z))
         return w if np.all(np.isfinite(w)) and np.ptp(w) > 0 else z
     raise ConfigError(f"warp: expected one of {WARPS}, found {kind!r}")
+
+def _yeojohnson_transform(x: np.ndarray, lam: float) -> np.ndarray:
+    """The Yeo–Johnson transform of x (n,) with exponent ``lam``, with the same floating-point operations as
+    SciPy's (``expm1`` / ``log1p`` forms, the λ = 0 and λ = 2 branches within machine epsilon)."""
+    eps = np.finfo(np.float64).eps
+    out = np.zeros_like(x, dtype=np.float64)
+    pos = x >= 0
+    if abs(lam) < eps:
+        out[pos] = np.log1p(x[pos])
+    else:
+        out[pos] = np.expm1(lam * np.log1p(x[pos])) / lam
+    if abs(lam - 2) > eps:
+        out[~pos] = -np.expm1((2 - lam) * np.log1p(-x[~pos])) / (2 - lam)
+    else:
+        out[~pos] = -np.log1p(-x[~pos])
+    return out
+
+
+def yeojohnson_mle(x: np.ndarray) -> float:
+    """Maximum-likelihood Yeo–Johnson exponent of finite x (n,): the value ``scipy.stats.yeojohnson_normmax``
+    returns, found the same way (bounded Brent search, ``fminbound``, over the exponent range that keeps the
+    transform of up to 20 × max |x| finite, xtol 1.48e-8) on the same log-likelihood
+    ``−n/2 · log var(ψ_λ(x)) + (λ − 1) Σ sign(x) log1p(|x|)``, evaluated here without SciPy's per-call array-API
+    dispatch (about 25× faster at n = 50; the equality is tested).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if not np.all(np.isfinite(x)):
+        raise ConfigError("yeojohnson_mle: the input must be finite")
+    if np.all(x == 0):
+        return 1.0
+    n = x.size
+    s = float(np.sum(np.sign(x) * np.log1p(np.abs(x))))
+    tiny = np.finfo(np.float64).smallest_normal
+
+    def neg_llf(lam: float) -> float:
+        var = np.var(_yeojohnson_transform(x, lam))
+        log_sigma = np.log(var) if var >= tiny else -np.inf
+        llf = -n / 2 * log_sigma + (lam - 1) * s
+        return np.inf if np.isinf(llf) else -llf
+
+    finfo = np.finfo(np.float64)
+    log1p_max_x = np.log1p(20 * np.max(np.abs(x)))
+    log_eps = np.log(finfo.eps)
+    lb = (np.log(finfo.tiny) - log_eps) / 2 / log1p_max_x
+    ub = (np.log(finfo.max) + log_eps) / 2 / log1p_max_x
+    if np.all(x < 0):
+        lb, ub = 2 - ub, 2 - lb
+    elif np.any(x < 0):
+        lb, ub = max(2 - ub, lb), min(2 - lb, ub)
+    return float(scipy.optimize.fminbound(neg_llf, lb, ub, xtol=1.48e-08))
+
 
 def imse_points(q: int, done: np.ndarray, rng: np.random.Generator, *, periods: np.ndarray | None = None,
                 lengthscale: float = 0.3, noise: float = 1e-6, n_ref: int = 1024,

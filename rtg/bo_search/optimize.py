@@ -5,7 +5,11 @@
 2. A vectorised pass over extra starts: random points and caller-given candidates (e.g. the best
    observations so far).
 3. L-BFGS-B from the best few distinct points of 1–2, with central-difference gradients computed in one
-   batched call of the acquisition per gradient.
+   batched call of the acquisition per gradient: one start after the other, or (``joint_polish``) all starts
+   at once as one separable problem in ``n_polish · d`` variables (the sum of the negated acquisitions), so
+   that each L-BFGS-B evaluation is one batched call for every start — fewer, larger calls, which is where
+   the time goes for a cheap acquisition; the line search is then shared, so a start can stop a little short
+   of where it would have gone alone.
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ class InnerConfig:
         n_polish: number of best distinct points polished by L-BFGS-B.
         polish_maxiter: L-BFGS-B iterations per polish.
         fd_step: central-difference step for the polish gradient (unit-cube units).
+        joint_polish: polish every start in one L-BFGS-B run over the stacked points (module docstring)
+            instead of one run per start.
     """
 
     direct_maxfun: int = 50
@@ -40,6 +46,7 @@ class InnerConfig:
     n_polish: int = 3
     polish_maxiter: int = 30
     fd_step: float = 1e-5
+    joint_polish: bool = False
 
     def __post_init__(self) -> None:
         if self.direct_maxfun < 0 or self.n_random < 0 or self.n_polish < 0 or self.polish_maxiter < 1:
@@ -48,6 +55,8 @@ class InnerConfig:
             raise ConfigError("InnerConfig: direct_maxfun and n_random cannot both be 0")
         if not 0 < self.direct_len_tol < 1 or not 0 < self.fd_step < 0.1:
             raise ConfigError(f"InnerConfig: 0 < direct_len_tol < 1 and 0 < fd_step < 0.1 expected, found {self}")
+        if not isinstance(self.joint_polish, bool):
+            raise ConfigError(f"InnerConfig.joint_polish: expected a bool, found {self.joint_polish!r}")
 
 
 def maximize_acquisition(acq: Callable[[np.ndarray], np.ndarray], d: int, rng: np.random.Generator, *,
@@ -112,6 +121,28 @@ def maximize_acquisition(acq: Callable[[np.ndarray], np.ndarray], d: int, rng: n
         g = (vals_[1 : d + 1] - vals_[d + 1 :]) / step
         return -float(vals_[0]), -g
 
+    if cfg.joint_polish and len(starts) > 1:
+        k = len(starts)
+
+        def neg_joint(x: np.ndarray) -> tuple[float, np.ndarray]:
+            # every start and its 2d neighbours in one batch: (k + 2 k d, d)
+            U = x.reshape(k, d)
+            up = np.minimum(U[:, None, :] + h * eye, 1.0)  # (k, d, d): start i moved up along axis j
+            dn = np.maximum(U[:, None, :] - h * eye, 0.0)
+            v = np.asarray(acq(np.vstack([U, up.reshape(-1, d), dn.reshape(-1, d)])), dtype=np.float64)
+            step = np.maximum(np.diagonal(up - dn, axis1=1, axis2=2), 1e-300)  # (k, d)
+            g = (v[k : k + k * d] - v[k + k * d :]).reshape(k, d) / step
+            return -float(np.sum(v[:k])), -g.ravel()
+
+        res = scipy.optimize.minimize(neg_joint, np.ravel(starts), jac=True, method="L-BFGS-B",
+                                      bounds=[(0.0, 1.0)] * (k * d), options={"maxiter": cfg.polish_maxiter})
+        ends = np.clip(res.x.reshape(k, d), 0.0, 1.0)
+        v = np.asarray(acq(ends), dtype=np.float64)
+        v = np.where(np.isfinite(v), v, -np.inf)
+        i = int(np.argmax(v))
+        if v[i] > best_v:
+            best_u, best_v = ends[i].copy(), float(v[i])
+        return best_u, best_v
     for s in starts:
         res = scipy.optimize.minimize(neg, s, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * d,
                                       options={"maxiter": cfg.polish_maxiter})

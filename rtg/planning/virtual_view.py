@@ -157,20 +157,31 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
         rows, cols = v[front][inside], u[front][inside]
         pixels[rows, cols, 0], pixels[rows, cols, 1] = uu[inside], vv[inside]
         # each real pixel covers z / fx metres across its ray, stretched by 1 / |cos| where the ray grazes the
-        # table: splat it over that footprint in virtual pixels (nearest point wins), at most a 7 × 7 square
-        ray = pts[front] / np.linalg.norm(pts[front], axis=1, keepdims=True)
+        # table: splat it over that footprint in virtual pixels (nearest point wins), at most a 7 × 7 square.
+        # The points of radius r are z-buffered at their own pixel, then spread over the (2r + 1)² square by a
+        # minimum filter: the same nearest-point-wins result as splatting every point over its square
+        # (on an image padded by the largest radius, so that points just outside the view reach its border)
+        p = int(max(0, max_splat_radius))
+        hp, wp = h + 2 * p, w + 2 * p
+        near = (uu >= -p) & (uu < w + p) & (vv >= -p) & (vv < h + p)
+        pn, zn = pts[front][near], zf[near]
+        ray = pn / np.linalg.norm(pn, axis=1, keepdims=True)
         cos = np.maximum(np.abs(ray @ n), 0.2)
-        size = (pts[front, 2] / K[0, 0]) / cos * Kv[0, 0] / zf
-        radius = np.clip(np.ceil((size - 1.0) / 2.0), 0, max_splat_radius).astype(np.int64)
-        for r in range(int(radius.max(initial=0)) + 1):
-            for dv in range(-r, r + 1):
-                for du in range(-r, r + 1):
-                    if max(abs(du), abs(dv)) != r:
-                        continue
-                    sel = radius >= r
-                    us, vs = uu[sel] + du, vv[sel] + dv
-                    ok = (us >= 0) & (us < w) & (vs >= 0) & (vs < h)
-                    np.minimum.at(out, vs[ok] * w + us[ok], zf[sel][ok])
+        size = (pn[:, 2] / K[0, 0]) / cos * Kv[0, 0] / zn
+        rn = np.clip(np.ceil((size - 1.0) / 2.0), 0, max_splat_radius).astype(np.int64)
+        idx = (vv[near] + p) * wp + (uu[near] + p)
+        padded = np.full((hp, wp), np.inf)
+        for r in range(p + 1):
+            sel = rn == r
+            if not sel.any():
+                continue
+            zr = np.full(hp * wp, np.inf)
+            np.minimum.at(zr, idx[sel], zn[sel])
+            zr = zr.reshape(hp, wp)
+            if r > 0:
+                zr = ndimage.minimum_filter(zr, size=2 * int(r) + 1, mode="constant", cval=np.inf)
+            np.minimum(padded, zr, out=padded)
+        out = padded[p : p + h, p : p + w].reshape(-1).copy()
     vd = out.reshape(h, w)
     vd[~np.isfinite(vd)] = np.nan
     for _ in range(max(0, int(fill_iterations))):

@@ -90,3 +90,27 @@ def test_inner_optimiser_uses_candidates_at_the_boundary() -> None:
     np.testing.assert_allclose(u, 1.0, atol=1e-6)
     with pytest.raises(ConfigError):
         InnerConfig(direct_maxfun=0, n_random=0)
+
+
+@pytest.mark.parametrize("d", [2, 4])
+def test_joint_polish_reaches_each_starts_own_maximum(d: int) -> None:
+    """Three bumps, one start on each: the joint L-BFGS-B run (one batched call for all starts) ends at the
+    tallest bump's peak, as polishing each start alone does, and at a value no worse than its best start."""
+    rng = np.random.default_rng(d)
+    centres = rng.uniform(0.15, 0.85, size=(3, d))
+    heights = np.array([1.0, 0.8, 0.6])
+
+    def acq(U: np.ndarray) -> np.ndarray:
+        r2 = np.sum((U[:, None, :] - centres[None]) ** 2, axis=2)
+        return np.max(heights * np.exp(-r2 / (2 * 0.08**2)), axis=1)
+
+    starts = centres + 0.03
+    joint = InnerConfig(direct_maxfun=0, n_random=1, n_polish=3, polish_maxiter=20, joint_polish=True)
+    alone = InnerConfig(direct_maxfun=0, n_random=1, n_polish=3, polish_maxiter=20)
+    u, v = maximize_acquisition(acq, d, np.random.default_rng(0), config=joint, candidates=starts)
+    u1, v1 = maximize_acquisition(acq, d, np.random.default_rng(0), config=alone, candidates=starts)
+    np.testing.assert_allclose(u, centres[0], atol=2e-3)
+    assert v == pytest.approx(v1, abs=1e-4) and v >= float(np.max(acq(starts)))
+    assert v == pytest.approx(float(acq(u[None])[0]))
+    with pytest.raises(ConfigError, match="joint_polish"):
+        InnerConfig(joint_polish=1)  # type: ignore[arg-type]

@@ -177,6 +177,26 @@ def test_power_warp_keeps_order_and_removes_skew() -> None:
     np.testing.assert_array_equal(warp_outputs(np.array([1.0, 3.0]), "power"), [1.0, 3.0])
 
 
+def test_yeojohnson_mle_is_scipys_exponent() -> None:
+    """The exponent of the power warp equals scipy.stats.yeojohnson_normmax's, to the last bit, on skewed,
+    negative, mixed and tiny samples (the same bounded search on the same log-likelihood, without the
+    per-call dispatch)."""
+    from scipy.stats import yeojohnson_normmax
+
+    from rtg.bo_search.gp_search import yeojohnson_mle
+
+    rng = np.random.default_rng(0)
+    samples = [np.exp(rng.standard_normal(50)), -np.abs(rng.standard_normal(40)) ** 3, rng.standard_normal(7),
+               np.array([0.0, 0.0, 1.0]), np.array([-1.0, -2.0, -3.0]), rng.gamma(0.5, size=200) * 1e3]
+    for y in samples:
+        z = (y - y.mean()) / y.std()
+        with np.errstate(all="ignore"):
+            assert yeojohnson_mle(z) == yeojohnson_normmax(z)
+    assert yeojohnson_mle(np.zeros(5)) == 1.0
+    with pytest.raises(ConfigError):
+        yeojohnson_mle(np.array([1.0, np.nan]))
+
+
 def test_defaults_are_the_generalising_ones() -> None:
     # measured by rtg bench bo-functions (BENCHMARKS.md): Yeo–Johnson warping, ξ = 0, Srinivas β × 0.05
     u, e = GPUCB(BRANIN.bounds), ExpectedImprovement(BRANIN.bounds)

@@ -139,3 +139,47 @@ def test_planner_plans_oblique_views_top_down() -> None:
         assert near.any(), float(lateral.min())
         assert np.min(np.abs(along[near])) < DEPTH_OFFSET_RANGE[1] + 0.01
         assert res.to_dict()["view"]["name"] == view
+
+
+def _splat_reference(uu: np.ndarray, vv: np.ndarray, z: np.ndarray, radius: np.ndarray, shape: tuple[int, int]
+                     ) -> np.ndarray:
+    """Nearest-point-wins splatting, point by point: each point covers the (2r + 1)² square around its pixel."""
+    h, w = shape
+    out = np.full((h, w), np.inf)
+    for u, v, zi, r in zip(uu, vv, z, radius):
+        v0, v1, u0, u1 = max(v - r, 0), min(v + r + 1, h), max(u - r, 0), min(u + r + 1, w)
+        if v0 < v1 and u0 < u1:
+            np.minimum(out[v0:v1, u0:u1], zi, out=out[v0:v1, u0:u1])
+    return out
+
+
+def test_top_down_view_splats_like_point_by_point_reference() -> None:
+    """The view's z-buffer (points grouped by splat radius, each group spread by a minimum filter, on an image
+    padded so that points just outside reach the border) equals splatting each point over its own square."""
+    K = np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]])
+    T_wc = _look_at(np.array([-0.5, 0.05, 0.45]), np.array([0.0, 0.0, 0.0]))  # oblique: radii 0–3 occur
+    box = (np.array([-0.04, -0.03]), np.array([0.04, 0.03]), 0.05)
+    depth = _render(T_wc, K, (120, 160), box)
+    depth[::7, ::5] = np.nan  # holes
+    R = T_wc[:3, :3]
+    n_cam = R.T @ np.array([0.0, 0.0, 1.0])
+    center = R.T @ (np.array([0.0, 0.0, 0.0]) - T_wc[:3, 3])
+    shape = (60, 80)
+    vv = top_down_view(depth, K, n_cam, float(T_wc[2, 3]), center, distance=0.5, focal=200.0, shape=shape,
+                       fill_iterations=0)
+    # the same projection, done here from the returned pose, then splatted point by point
+    ok = np.isfinite(depth)
+    v, u = np.nonzero(ok)
+    z = depth[v, u]
+    pts = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z])
+    Tv = vv.T_camera_view
+    pv = (pts - Tv[:3, 3]) @ Tv[:3, :3]
+    uu = np.rint(vv.K[0, 0] * pv[:, 0] / pv[:, 2] + vv.K[0, 2]).astype(int)
+    vr = np.rint(vv.K[1, 1] * pv[:, 1] / pv[:, 2] + vv.K[1, 2]).astype(int)
+    cos = np.maximum(np.abs((pts / np.linalg.norm(pts, axis=1, keepdims=True)) @ n_cam), 0.2)
+    radius = np.clip(np.ceil(((z / K[0, 0]) / cos * vv.K[0, 0] / pv[:, 2] - 1.0) / 2.0), 0, 3).astype(int)
+    assert set(np.unique(radius)) >= {0, 1}
+    ref = _splat_reference(uu, vr, pv[:, 2], radius, shape)
+    got = np.where(np.isfinite(vv.depth), vv.depth, np.inf)
+    np.testing.assert_allclose(got, ref.astype(np.float32), rtol=1e-6)
+    assert np.isfinite(ref).mean() > 0.5
