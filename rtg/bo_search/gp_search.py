@@ -24,8 +24,8 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy.special import ndtr
 import scipy.optimize
+from scipy.special import ndtr
 from scipy.stats import norm, qmc, rankdata, yeojohnson
 
 from rtg.bo_search.acquisition import expected_improvement, srinivas_beta, ucb
