@@ -47,3 +47,28 @@ def test_physics_check_moves_grasps_by_the_settling_only() -> None:
     dx, dy, dz = e["settled_shift_m"]
     assert abs(dx) < 2e-4 and abs(dy) < 2e-4 and -0.005 < dz <= 0.0
     assert e["settled_rotation_deg"] < 0.5
+
+
+def test_lift_does_not_depend_on_the_order_of_the_trials() -> None:
+    """Every trial restores the saved state; a grasp's outcome must not depend on the trials before it (PyBullet's
+    restoreState keeps some solver and contact caches: the Barrett benchmark loads a fresh hand per trial)."""
+    import numpy as np
+
+    from rtg.bench.bo import PrimitiveGraspProblem
+    from rtg.bench.bo_physics import _lift_grid
+
+    p = PrimitiveGraspProblem("mug", 2)
+    try:
+        b = np.asarray(p.bounds)
+        axes = [np.linspace(b[i, 0], b[i, 1], 5) for i in range(2)]
+        G = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+        R, P = p.poses(G)
+    finally:
+        p.close()
+    forward, _ = _lift_grid("mug", R, P)
+    perm = np.random.default_rng(0).permutation(len(P))
+    shuffled, _ = _lift_grid("mug", R[perm], P[perm])
+    back = np.empty_like(shuffled)
+    back[perm] = shuffled
+    assert 0 < forward.sum() < len(P)
+    np.testing.assert_array_equal(back, forward)
