@@ -25,6 +25,8 @@ The option's type follows the field's annotation:
   (``Opt("--crocoddyl")`` gives ``--crocoddyl`` / ``--no-crocoddyl`` for ``use_crocoddyl``);
 * ``tuple[X, ...]`` (and ``tuple[X, X]``, ``list[X]``, ``Sequence[X]``): a comma list ``a,b,c`` (or, with
   ``Opt(repeat=True)``, a repeatable flag);
+* ``tuple[tuple[X, X], ...]`` (points, e.g. a pixel polygon): the points separated by ``;``, each a comma list
+  (``10,20;300,20;300,400``);
 * ``Literal[...]``: those values as ``choices``; otherwise ``Opt(choices=CONSTANT)`` or the field's
   ``metadata={"choices": CONSTANT}`` names the module constant that holds the allowed values;
 * a nested config dataclass: its name alone adds every sub-field as ``--<field>-<sub>``; a dotted name
@@ -272,6 +274,17 @@ def _comma_list(parse: Callable[[str], Any], length: int | None, choices: Sequen
     return f
 
 
+def _point_list(parse_point: Callable[[str], Any], length: int | None) -> Callable[[str], Any]:
+    def f(text: str) -> Any:
+        points = tuple(parse_point(x) for x in text.split(";") if x.strip())
+        if length is not None and len(points) != length:
+            raise argparse.ArgumentTypeError(f"expected {length} ';'-separated points, found {len(points)}")
+        return points
+
+    f.__name__ = "point list"
+    return f
+
+
 class _Append(argparse.Action):
     """A repeatable flag of a sequence field: each use adds its (comma-separated) values."""
 
@@ -328,6 +341,10 @@ def _add_one(container: argparse._ActionsContainer, target: Any, path: str, fld:
     metavar = opt.metavar or flag[2:].upper().replace("-", "_")
     if tp is bool:
         kw["action"] = argparse.BooleanOptionalAction
+    elif (seq := _sequence(tp)) is not None and (point := _sequence(seq[0])) is not None:
+        parse, _ = _scalar(point[0])
+        kw["type"] = _point_list(_comma_list(parse, point[1], None, tuple), seq[1])
+        kw["metavar"] = opt.metavar or ",".join("ABCDEFGH"[: point[1] or 2]) + ";..."
     elif (seq := _sequence(tp)) is not None:
         elem, length = seq
         parse, lit = _scalar(elem)

@@ -53,6 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "search": Opt(choices=SEARCH_METHODS), "budget": Opt(metavar="N"), "model": Opt(metavar="CKPT"),
         "view": Opt(choices=VIEWS), "max_camera_tilt_deg": Opt(metavar="DEG"),
         "camera_height_range": Opt(metavar="M"),
+        "discovery.workspace_px": Opt("--workspace-px", metavar="U,V;U,V;..."),
+        "discovery.workspace_box_m": Opt("--workspace-box", metavar="X0,Y0,X1,Y1"),
     })
     parser.add_argument("--seed", type=int, default=0, help="seed of discovery and search (default: 0)")
     parser.add_argument("--threads", type=int, default=1, metavar="T",

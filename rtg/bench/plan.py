@@ -78,3 +78,114 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
             out["grasps_found"][s] = found
             out["quality"][s] = {"mean": float(np.nanmean(quality)) if found else None, "per_scene": quality}
     return out
+
+
+def _jaw_check(mask: np.ndarray, u: float, v: float, theta: float, half_px: float) -> tuple[bool, bool, float]:
+    """Along the jaw line through (u, v) at angle θ in an image with the object's ``mask`` (H, W) bool:
+    (centre on the mask, both fingertips at ``half_px`` from the centre off it, the mask's extent along the line
+    through the centre in pixels)."""
+    H, W = mask.shape
+
+    def on(t: float) -> bool:
+        x, y = int(round(u + t * np.cos(theta))), int(round(v + t * np.sin(theta)))
+        return bool(0 <= x < W and 0 <= y < H and mask[y, x])
+
+    centre = on(0.0)
+    tips_off = not on(half_px) and not on(-half_px)
+    extent = 0.0
+    if centre:
+        for sign in (1.0, -1.0):
+            t = 0.0
+            while t < 4 * half_px and on(sign * (t + 0.5)):
+                t += 0.5
+            extent += t
+    return centre, tips_off, extent
+
+
+def run_real_plan_benchmark(folder: str, *, search: str = "ucb", budget: int = 50, seed: int = 0,
+                            margin_px: int = 12) -> dict[str, Any]:
+    """Each object of recorded frames planned on alone: a workspace around it, ``--query largest``.
+
+    For every object discovery finds on each frame (``NAME-color.png`` / ``NAME-depth.png`` pairs and
+    ``camera_params.json``, :func:`rtg.bench.detect.load_real_frame`), the planner runs again with
+    ``DiscoveryConfig.workspace_px`` set to the object's bounding box grown by ``margin_px`` — the single-object
+    case, on real depth. Without ground-truth masks the grasp is judged against rtg's own mask of the object:
+    the target is the object (mask IoU ≥ 0.5 with it), and, in the image the grasp was planned in (the
+    top-down view's own mask of the object there), the grasp's centre pixel lies on the mask and both fingertips
+    at the gripper's opening (± width / 2 along the jaw line at the grasp's depth) lie off it: the jaws
+    straddle it. An object wider than the opening along the jaw line cannot be straddled (a rim or an edge
+    grasp): ``narrower_than_opening`` says which were not.
+
+    Args:
+        folder: the frames' folder (e.g. ``../shared/real/tabletop-realsense``).
+        search: grasp search method.
+        budget: grasps tried per plan.
+        seed: seed of discovery and search.
+        margin_px: pixels added on each side of an object's bounding box for its workspace.
+
+    Returns:
+        ``{"folder", "objects": [{"frame", "object" (index in the frame's detections, left to right), "bbox",
+        "target_is_object", "iou", "centre_on_mask", "jaws_straddle", "extent_along_jaws_m" (the mask's
+        extent along the jaw line through the centre), "narrower_than_opening", "quality", "view", "reason",
+        "seconds"}], "n_objects", "planned", "target_is_object", "centre_on_mask", "jaws_straddle",
+        "narrower_than_opening", "straddled_of_narrower" (counts), "config"}``.
+    """
+    import dataclasses
+    import glob
+    import os
+
+    import cv2
+
+    from rtg.bench.detect import load_real_frame
+    from rtg.detect.metrics import mask_iou
+    from rtg.detect.query import Query
+    from rtg.grasp_net import QualityModel
+    from rtg.planning import Planner, PlannerConfig
+    from rtg.planning.virtual_view import top_down_view
+
+    cv2.setNumThreads(1)
+    model = QualityModel.load()
+    base = PlannerConfig(search=search, budget=budget)
+    names = sorted(os.path.basename(p)[: -len("-color.png")] for p in glob.glob(os.path.join(folder, "*-color.png")))
+    rows: list[dict[str, Any]] = []
+    for name in names:
+        rgb, depth, K = load_real_frame(folder, name)
+        H, W = depth.shape
+        located = Planner(base, model=model).locate(depth, K, rgb, rng=seed)
+        for i, det in enumerate(located.detections):
+            x0, y0, x1, y1 = det.bbox
+            u0, v0 = max(x0 - margin_px, 0), max(y0 - margin_px, 0)
+            u1, v1 = min(x1 + margin_px, W - 1), min(y1 + margin_px, H - 1)
+            poly = ((float(u0), float(v0)), (float(u1), float(v0)), (float(u1), float(v1)), (float(u0), float(v1)))
+            cfg = dataclasses.replace(base, discovery=dataclasses.replace(base.discovery, workspace_px=poly))
+            t = time.perf_counter()
+            r = Planner(cfg, model=model).plan(depth, K, rgb, query=Query(), rng=seed)
+            row: dict[str, Any] = {"frame": name, "object": i, "bbox": [int(v) for v in det.bbox],
+                                   "seconds": time.perf_counter() - t, "reason": r.reason, "view": r.view,
+                                   "quality": r.quality, "iou": None, "target_is_object": False,
+                                   "centre_on_mask": False, "jaws_straddle": False}
+            if r.grasp is not None and r.detection is not None and r.view_grasp is not None:
+                iou = float(mask_iou(r.detection.mask, det.mask))
+                g = r.view_grasp
+                mask = r.detection.mask
+                if r.view == "top_down":  # judged where it was planned: the object's mask in the top-down view
+                    assert r.table is not None
+                    vv = top_down_view(depth, K, r.table.plane.normal, r.table.plane.offset,
+                                       np.asarray(r.detection.centroid_cam, dtype=np.float64),
+                                       distance=cfg.virtual_distance, focal=cfg.train_fx, shape=(480, 640))
+                    mask = vv.mask(r.detection.mask)
+                fx = float(np.asarray(r.view_K)[0, 0])
+                half_px = 0.5 * cfg.gripper_width * fx / g.z
+                centre, off, extent_px = _jaw_check(mask, g.u, g.v, g.theta, half_px)
+                row.update(iou=iou, target_is_object=iou >= 0.5, centre_on_mask=centre, jaws_straddle=centre and off,
+                           extent_along_jaws_m=extent_px * g.z / fx,
+                           narrower_than_opening=bool(centre and extent_px < 2 * half_px))
+            rows.append(row)
+    planned = [r for r in rows if r["quality"] is not None]
+    return {"folder": folder, "objects": rows, "n_objects": len(rows), "planned": len(planned),
+            "target_is_object": sum(r["target_is_object"] for r in rows),
+            "centre_on_mask": sum(r["centre_on_mask"] for r in rows),
+            "jaws_straddle": sum(r["jaws_straddle"] for r in rows),
+            "narrower_than_opening": sum(bool(r.get("narrower_than_opening")) for r in rows),
+            "straddled_of_narrower": sum(bool(r.get("narrower_than_opening")) and r["jaws_straddle"] for r in rows),
+            "config": {"search": search, "budget": budget, "seed": seed, "margin_px": margin_px}}

@@ -52,6 +52,23 @@ def test_cli_writes_json_and_picture(scene, files, model_path, capsys) -> None:
     assert "grasp at" in err
 
 
+def test_cli_workspace_restricts_the_objects(scene, files, model_path, capsys) -> None:
+    """``--workspace-px`` (a pixel polygon) keeps only the object whose centroid lies inside: ``--query largest``
+    then plans on it even when the other object is larger; a polygon of two points is a one-line error."""
+    areas = [int((scene.seg == i).sum()) for i in range(2)]
+    small = int(np.argmin(areas))
+    v, u = np.nonzero(scene.seg == small)
+    poly = f"{u.min() - 5},{v.min() - 5};{u.max() + 5},{v.min() - 5};{u.max() + 5},{v.max() + 5};{u.min() - 5},{v.max() + 5}"
+    base = ["--depth", str(files / "depth.png"), "--color", str(files / "color.png"), "--intrinsics",
+            str(files / "K.json"), "--model", str(model_path), "--search", "cem", "--budget", "20"]
+    rc, out, err = _run(capsys, [*base, "--workspace-px", poly])
+    assert rc == 0, err
+    g = json.loads(out)["grasp"]
+    assert scene.seg[int(round(g["v"])), int(round(g["u"]))] == small
+    rc, out, err = _run(capsys, [*base, "--workspace-px", "0,0;10,10"])
+    assert rc == 1 and "workspace_px" in err and len(err.strip().splitlines()) == 1
+
+
 def test_cli_no_grasp_exits_zero_with_reason(scene, files, model_path, capsys) -> None:
     np.save(files / "zero.npy", np.zeros_like(scene.depth))
     rc, out, err = _run(capsys, ["--depth", str(files / "zero.npy"), "--intrinsics", "525,525,320,239",
