@@ -58,7 +58,8 @@ def test_cli_workspace_restricts_the_objects(scene, files, model_path, capsys) -
     areas = [int((scene.seg == i).sum()) for i in range(2)]
     small = int(np.argmin(areas))
     v, u = np.nonzero(scene.seg == small)
-    poly = f"{u.min() - 5},{v.min() - 5};{u.max() + 5},{v.min() - 5};{u.max() + 5},{v.max() + 5};{u.min() - 5},{v.max() + 5}"
+    x0, y0, x1, y1 = u.min() - 5, v.min() - 5, u.max() + 5, v.max() + 5
+    poly = f"{x0},{y0};{x1},{y0};{x1},{y1};{x0},{y1}"
     base = ["--depth", str(files / "depth.png"), "--color", str(files / "color.png"), "--intrinsics",
             str(files / "K.json"), "--model", str(model_path), "--search", "cem", "--budget", "20"]
     rc, out, err = _run(capsys, [*base, "--workspace-px", poly])
