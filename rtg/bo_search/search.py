@@ -37,8 +37,8 @@ def _single_thread_blas() -> contextlib.AbstractContextManager:
     """Limit BLAS to one thread while a round's points are chosen (restored afterwards).
 
     The GP's matrices are small (n ≲ a few hundred): multi-threaded BLAS only adds synchronisation, and on a
-    shared machine it is several times slower. Uses ``threadpoolctl`` when it is importable (it comes with
-    scikit-learn); otherwise does nothing. The objective itself always runs outside this limit.
+    shared machine it is several times slower. Uses ``threadpoolctl`` (a dependency of rtg); where it cannot
+    inspect the process's libraries it does nothing. The objective itself always runs outside this limit.
     """
     global _CONTROLLER
     if _CONTROLLER is None:

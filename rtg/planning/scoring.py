@@ -66,13 +66,18 @@ def crop_size_for(K: np.ndarray, *, train_fx: float = 525.0, train_crop_size: in
     return size
 
 
-def make_quality_fn(model: Any, depth: np.ndarray, crop_size: int) -> Callable[[np.ndarray], np.ndarray]:
+def make_quality_fn(model: Any, depth: np.ndarray, crop_size: int, *, torch_threads: int | None = 1
+                    ) -> Callable[[np.ndarray], np.ndarray]:
     """The batched GQ-CNN quality function on one depth image, with a camera-scaled crop.
 
     Args:
         model: a :class:`rtg.grasp_net.QualityModel`.
         depth: (H, W) float32 metres; holes (NaN, ≤ 0) are filled from the nearest valid pixel once here.
         crop_size: full-resolution crop side, pixels (:func:`crop_size_for`).
+        torch_threads: torch CPU threads for each call (the process's setting is restored after it), or None
+            to leave torch's setting. A search scores a few grasps at a time, where one thread is fastest:
+            with torch's default (one thread per core) each call was many times slower on a busy machine
+            (``BENCHMARKS.md``, "Planning on a user's image").
 
     Returns:
         ``f(grasps (N, 4) [u, v, z, θ]) -> (N,) float64`` success probabilities; equal to
@@ -80,6 +85,8 @@ def make_quality_fn(model: Any, depth: np.ndarray, crop_size: int) -> Callable[[
     """
     from rtg.grasp.crop import extract_crops, fill_depth_holes
 
+    if torch_threads is not None and not (isinstance(torch_threads, int) and torch_threads >= 1):
+        raise ConfigError(f"torch_threads: expected None or an int >= 1, found {torch_threads!r}")
     filled = fill_depth_holes(depth)
     out_size = int(model.image_size)
 
@@ -88,7 +95,16 @@ def make_quality_fn(model: Any, depth: np.ndarray, crop_size: int) -> Callable[[
         if len(grasps) == 0:
             return np.zeros(0)
         crops = extract_crops(filled, grasps, crop_size=crop_size, out_size=out_size)
-        return model.predict_crops(crops, grasps[:, 2])
+        if torch_threads is None:
+            return model.predict_crops(crops, grasps[:, 2])
+        import torch
+
+        before = torch.get_num_threads()
+        torch.set_num_threads(torch_threads)
+        try:
+            return model.predict_crops(crops, grasps[:, 2])
+        finally:
+            torch.set_num_threads(before)
 
     return quality
 

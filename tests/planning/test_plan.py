@@ -175,6 +175,28 @@ def test_scaled_crop_matches_the_full_resolution_crop(scene, model) -> None:
     np.testing.assert_array_equal(f(G_full), model.predict(scene.depth, G_full))
 
 
+def test_quality_fn_scores_on_one_torch_thread_and_restores_the_setting(scene, model) -> None:
+    import torch
+
+    before = torch.get_num_threads()
+    seen: list[int] = []
+
+    class Spy:
+        image_size = model.image_size
+
+        def predict_crops(self, crops, z):
+            seen.append(torch.get_num_threads())
+            return model.predict_crops(crops, z)
+
+    G = np.array([[320.0, 240.0, 0.72, 0.0], [300.0, 250.0, 0.72, 0.5]])
+    q1 = make_quality_fn(Spy(), scene.depth, 96)(G)
+    q0 = make_quality_fn(Spy(), scene.depth, 96, torch_threads=None)(G)
+    assert seen == [1, before] and torch.get_num_threads() == before
+    np.testing.assert_allclose(q1, q0, atol=1e-6)
+    with pytest.raises(ConfigError, match="torch_threads"):
+        make_quality_fn(model, scene.depth, 96, torch_threads=0)
+
+
 def test_crop_size_for_other_cameras() -> None:
     def K(fx, fy=None):
         return np.array([[fx, 0, 320], [0, fy or fx, 240], [0, 0, 1.0]])
