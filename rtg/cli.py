@@ -57,6 +57,8 @@ COMMANDS: tuple[Command, ...] = (
     Command(("bench", "dataset"), "dataset generation throughput and label sanity", "bench_dataset"),
     Command(("bench", "stream"), "training/evaluation samples/s and memory streaming HDF5 files (larger than RAM)", "bench_stream"),
     Command(("bench", "plan"), "seconds from files to grasp (rtg plan) on 640x480 scenes", "bench_plan"),
+    Command(("bench", "pipeline-search"), "search methods on the pipeline's objective (GQ-CNN quality in the mask) "
+            "against a dense optimum", "bench_pipeline_search"),
     Command(("bench", "soak"), "many episodes in one process: memory and PyBullet clients", "bench_soak"),
 )
 

@@ -12,7 +12,16 @@ from rtg.bo_search.baselines import CEM, RandomSearch, fit_gmm
 from rtg.bo_search.functions import BRANIN, HARTMANN3, TEST_FUNCTIONS, TestFunction, hartmann3, neg_branin
 from rtg.bo_search.gp import GaussianProcess, GPConfig, as_bounds
 from rtg.bo_search.gp_search import GPUCB, UNINFORMED, WARPS, ExpectedImprovement, imse_points, warp_outputs
-from rtg.bo_search.grasp_search import METHODS, SEARCH_METHODS, GraspPlan, GraspSearchConfig, grasp_bounds, plan_grasp
+from rtg.bo_search.grasp_search import (
+    METHODS,
+    SEARCH_METHODS,
+    GraspObjective,
+    GraspPlan,
+    GraspSearchConfig,
+    grasp_bounds,
+    grasp_objective,
+    plan_grasp,
+)
 from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import Search, SearchResult, initial_design
 
@@ -23,6 +32,8 @@ __all__ = [
     "GraspPlan",
     "plan_grasp",
     "grasp_bounds",
+    "grasp_objective",
+    "GraspObjective",
     "GaussianProcess",
     "GPConfig",
     "as_bounds",

@@ -32,7 +32,8 @@ from rtg.bo_search.search import Search, SearchResult
 from rtg.errors import ConfigError, InputError, SearchError
 from rtg.grasp.types import DEPTH_OFFSET_RANGE
 
-__all__ = ["GraspSearchConfig", "GraspPlan", "plan_grasp", "grasp_bounds", "METHODS", "SEARCH_METHODS"]
+__all__ = ["GraspSearchConfig", "GraspPlan", "GraspObjective", "plan_grasp", "grasp_bounds", "grasp_objective",
+           "METHODS", "SEARCH_METHODS"]
 
 #: The search-method registry: the one place that maps a method's name to its class.
 METHODS: dict[str, type[Search]] = {"ucb": GPUCB, "ei": ExpectedImprovement, "random": RandomSearch, "cem": CEM}
@@ -139,6 +140,68 @@ def grasp_bounds(depth: np.ndarray, mask: np.ndarray, config: GraspSearchConfig 
     return np.array([[u0, u1], [v0, v1], [cfg.depth_offset_min, cfg.depth_offset_max], [-np.pi / 2, np.pi / 2]])
 
 
+@dataclass(frozen=True, eq=False)
+class GraspObjective:
+    """The landscape :func:`plan_grasp` searches: ``(u, v, δ, θ) -> quality``, outside-mask points at
+    ``outside_value``; callable on ``(n, 4)`` search points, returning ``(n,)`` float64.
+
+    Attributes:
+        bounds: (4, 2) search bounds of ``(u, v, δ, θ)`` (:func:`grasp_bounds`).
+        depth: (H, W) float64 depth, metres.
+        mask: (H, W) bool, the mask's pixels with a valid depth.
+        quality_fn: the batched quality function on image grasps ``[u, v, z, θ]``.
+        outside_value: the score of a point whose centre pixel is outside the mask.
+    """
+
+    bounds: np.ndarray
+    depth: np.ndarray
+    mask: np.ndarray
+    quality_fn: Callable[[np.ndarray], np.ndarray]
+    outside_value: float
+
+    def to_image(self, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 4) search points -> image grasps (n, 4) ``[u, v, z = depth + δ, θ in [−π/2, π/2)]`` and
+        inside-mask flags (n,)."""
+        H, W = self.depth.shape
+        ui = np.clip(np.rint(S[:, 0]).astype(np.int64), 0, W - 1)
+        vi = np.clip(np.rint(S[:, 1]).astype(np.int64), 0, H - 1)
+        inside = self.mask[vi, ui]
+        G = S.copy()
+        G[:, 2] = self.depth[vi, ui] + S[:, 2]
+        G[:, 3] = np.mod(S[:, 3] + np.pi / 2, np.pi) - np.pi / 2  # θ in [−π/2, π/2)
+        return G, inside
+
+    def __call__(self, S: np.ndarray) -> np.ndarray:
+        G, inside = self.to_image(S)
+        out = np.full(S.shape[0], float(self.outside_value))
+        if inside.any():
+            q = np.asarray(self.quality_fn(G[inside]), dtype=np.float64)
+            if q.shape != (int(inside.sum()),):
+                raise SearchError(f"quality_fn: expected shape ({int(inside.sum())},) for grasps of shape "
+                                  f"{G[inside].shape}, found {q.shape}")
+            out[inside] = q
+        return out
+
+
+def grasp_objective(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.ndarray], np.ndarray],
+                    config: GraspSearchConfig | None = None) -> GraspObjective:
+    """The objective and bounds :func:`plan_grasp` searches on a mask (the one place that builds them).
+
+    Args:
+        depth: (H, W) float, metres along the optical axis.
+        mask: (H, W) bool (or 0/1), the target's pixels.
+        quality_fn: batched ``(N, 4) float64 [u, v, z, θ] -> (N,)`` grasp quality.
+        config: :class:`GraspSearchConfig` (bounds margin, depth offsets, outside value).
+
+    Raises:
+        InputError: depth/mask shapes; SearchError: no mask pixel with a valid depth.
+    """
+    cfg = config or GraspSearchConfig()
+    depth, mask = _check_inputs(depth, mask)
+    return GraspObjective(bounds=grasp_bounds(depth, mask, cfg), depth=depth, mask=mask, quality_fn=quality_fn,
+                          outside_value=float(cfg.outside_value))
+
+
 def plan_grasp(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.ndarray], np.ndarray], *,
                method: str = "ucb", budget: int = 50, rng: np.random.Generator | int,
                K: np.ndarray | None = None, config: GraspSearchConfig | None = None,
@@ -169,30 +232,8 @@ def plan_grasp(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.nda
         raise ConfigError(f"method: expected one of {sorted(METHODS)}, found {method!r}")
     if K is not None and np.asarray(K).shape != (3, 3):
         raise InputError(f"K: expected shape (3, 3), found {np.asarray(K).shape}")
-    depth, mask = _check_inputs(depth, mask)
-    H, W = depth.shape
-    bounds = grasp_bounds(depth, mask, cfg)
-
-    def to_image(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 4) search points -> image grasps (n, 4) and inside flags (n,)."""
-        ui = np.clip(np.rint(S[:, 0]).astype(np.int64), 0, W - 1)
-        vi = np.clip(np.rint(S[:, 1]).astype(np.int64), 0, H - 1)
-        inside = mask[vi, ui]
-        G = S.copy()
-        G[:, 2] = depth[vi, ui] + S[:, 2]
-        G[:, 3] = np.mod(S[:, 3] + np.pi / 2, np.pi) - np.pi / 2  # θ in [−π/2, π/2)
-        return G, inside
-
-    def objective(S: np.ndarray) -> np.ndarray:
-        G, inside = to_image(S)
-        out = np.full(S.shape[0], float(cfg.outside_value))
-        if inside.any():
-            q = np.asarray(quality_fn(G[inside]), dtype=np.float64)
-            if q.shape != (int(inside.sum()),):
-                raise SearchError(f"quality_fn: expected shape ({int(inside.sum())},) for grasps of shape "
-                                  f"{G[inside].shape}, found {q.shape}")
-            out[inside] = q
-        return out
+    obj = grasp_objective(depth, mask, quality_fn, cfg)
+    bounds, objective, to_image = obj.bounds, obj, obj.to_image
 
     kwargs = dict(search_kwargs)
     if method != "cem":

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from rtg.planning.io import Intrinsics, check_intrinsics_for_image, load_color, load_depth, load_intrinsics
 from rtg.planning.plan import LoadedImages, load_inputs, plan, plan_files
-from rtg.planning.planner import Located, Planner, PlannerConfig, PlanResult
+from rtg.planning.planner import Located, Planner, PlannerConfig, PlanResult, SearchProblem
 from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
 
 __all__ = [
@@ -24,6 +24,7 @@ __all__ = [
     "PlannerConfig",
     "PlanResult",
     "Located",
+    "SearchProblem",
     "crop_size_for",
     "make_quality_fn",
     "resolve_model",

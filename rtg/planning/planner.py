@@ -22,7 +22,7 @@ and ``rtg plan`` all go through this class. How the network's crop follows other
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,11 +37,12 @@ from rtg.detect.types import Detection
 from rtg.errors import ConfigError, DetectionError, DetectionFailed, GraspError, InputError, SearchError
 from rtg.grasp.geometry import image_grasp_to_pose, pose_to_image_grasp
 from rtg.grasp.types import PANDA_MAX_WIDTH, GripperPose, ImageGrasp
-from rtg.planning.scoring import crop_size_for, make_quality_fn, resolve_model
+from rtg.planning.problem import Located, SearchProblem
+from rtg.planning.scoring import crop_size_for, resolve_model
 from rtg.planning.virtual_view import VirtualView, top_down_view, view_tilt_deg
 from rtg.rng import as_generator
 
-__all__ = ["PlannerConfig", "Planner", "PlanResult", "Located", "VIEWS"]
+__all__ = ["PlannerConfig", "Planner", "PlanResult", "Located", "SearchProblem", "VIEWS"]
 
 #: Where :class:`Planner` may search the grasp (:attr:`PlannerConfig.view`).
 VIEWS = ("auto", "camera", "top_down")
@@ -130,33 +131,6 @@ class PlannerConfig:
         if not isinstance(self.grasp_search, GraspSearchConfig):
             raise ConfigError(f"PlannerConfig.grasp_search: expected a GraspSearchConfig, found "
                               f"{type(self.grasp_search).__name__}")
-
-
-@dataclass(frozen=True, eq=False)
-class Located:
-    """What :meth:`Planner.locate` found: the objects and the queried one.
-
-    Attributes:
-        detections: every object discovered, left to right.
-        target: the selected detection; None when discovery failed or nothing matched the query.
-        reason: why there is no target (None when there is one).
-        query: the query's description.
-        timings: seconds per stage run: ``validate``, ``discover``, ``select``.
-        table: the supporting table (:class:`rtg.detect.TableEstimate`: plane, inlier mask, extent, hull);
-            None when it was not found.
-    """
-
-    detections: list[Detection]
-    target: Detection | None
-    reason: str | None
-    query: str
-    timings: dict[str, float] = field(default_factory=dict)
-    table: TableEstimate | None = None
-
-    @property
-    def plane(self) -> Plane | None:
-        """The supporting table's plane in the camera frame (None when no table was found)."""
-        return None if self.table is None else self.table.plane
 
 
 @dataclass(frozen=True, eq=False)
@@ -363,6 +337,67 @@ class Planner:
         """
         cfg = self.config
         timings: dict[str, float] = {}
+        sp = self._prepare(depth, K, color, query, rng, region, timings)
+        K, loc = sp.K, sp.located
+
+        def finish(reason: str | None, *, grasp: ImageGrasp | None = None, quality: float | None = None,
+                   pose: GripperPose | None = None, jaw_px: float | None = None, gp: Any = None,
+                   view_grasp: ImageGrasp | None = None) -> PlanResult:
+            timings.update({k: v for k, v in loc.timings.items() if k != "validate"})
+            timings["total"] = sum(v for k, v in timings.items() if k != "total")
+            return PlanResult(grasp=grasp, quality=quality, pose_camera=pose, detection=loc.target,
+                              detections=list(loc.detections), timings=dict(timings),
+                              reason=reason, K=K, crop_size=sp.camera_crop_size, jaw_width_px=jaw_px, search=gp,
+                              query=sp.query, view_grasp=view_grasp, view_K=sp.view_K,
+                              T_camera_view=sp.T_camera_view, view=sp.view, camera_tilt_deg=sp.camera_tilt_deg,
+                              table=loc.table)
+
+        if sp.reason is not None:
+            return finish(sp.reason)
+        t = time.perf_counter()
+        quality_fn = sp.quality_fn()
+        try:
+            gp = plan_grasp(sp.depth, sp.mask, quality_fn, method=cfg.search, budget=int(cfg.budget), rng=sp.rng,
+                            K=sp.view_K, config=cfg.grasp_search, **search_kwargs)
+        except SearchError as exc:
+            timings["search"] = time.perf_counter() - t
+            return finish(f"no grasp: no grasp inside {sp.where} could be evaluated: {exc}")
+        timings["search"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        u, v, z, theta = (float(x) for x in gp.grasp)
+        view_grasp = ImageGrasp(u=u, v=v, z=z, theta=theta)
+        pose = image_grasp_to_pose(view_grasp, sp.view_K, None, width=cfg.gripper_width)
+        grasp = view_grasp
+        if sp.view == "top_down":
+            pose = pose.transformed(sp.T_camera_view, frame="camera")
+            grasp = _project_pose(pose, K)
+        jaw_px = float(cfg.gripper_width * K[0, 0] / grasp.z)
+        timings["pose"] = time.perf_counter() - t
+        return finish(None, grasp=grasp, quality=float(gp.quality), pose=pose, jaw_px=jaw_px, gp=gp,
+                      view_grasp=view_grasp)
+
+    def search_problem(self, depth: np.ndarray, K: np.ndarray, color: np.ndarray | None = None, *,
+                       query: Query | None = None, rng: np.random.Generator | int | None = 0,
+                       region: np.ndarray | None = None) -> SearchProblem:
+        """What :meth:`plan` hands its grasp search, without searching: the first half of :meth:`plan` (validate,
+        discover, select, choose the view) on the same path.
+
+        Args: as :meth:`plan`.
+
+        Returns:
+            :class:`SearchProblem`; ``reason`` says why there is none (as :attr:`PlanResult.reason`).
+
+        Raises:
+            as :meth:`plan`.
+        """
+        return self._prepare(depth, K, color, query, rng, region, {})
+
+    def _prepare(self, depth: Any, K: Any, color: Any, query: Query | None, rng: np.random.Generator | int | None,
+                 region: np.ndarray | None, timings: dict[str, float]) -> SearchProblem:
+        """Validate, discover, select and choose the view: :meth:`plan` up to its search (stage seconds into
+        ``timings``: ``validate``, ``model``, ``view``)."""
+        cfg = self.config
         t = time.perf_counter()
         q = self._check_query(query)
         gen = as_generator(rng, default_seed=0)
@@ -380,68 +415,36 @@ class Planner:
                                   max_pixel_aspect_error=cfg.max_pixel_aspect_error, out_size=int(qm.image_size))
         timings["model"] = time.perf_counter() - t1
 
-        view: dict[str, Any] = {"view": "camera", "camera_tilt_deg": None}
-
-        def finish(reason: str | None, *, located: Located | None = None, grasp: ImageGrasp | None = None,
-                   quality: float | None = None, pose: GripperPose | None = None, jaw_px: float | None = None,
-                   gp: Any = None, view_grasp: ImageGrasp | None = None) -> PlanResult:
-            if located is not None:
-                timings.update({k: v for k, v in located.timings.items() if k != "validate"})
-            timings["total"] = sum(v for k, v in timings.items() if k != "total")
-            return PlanResult(grasp=grasp, quality=quality, pose_camera=pose,
-                              detection=None if located is None else located.target,
-                              detections=[] if located is None else list(located.detections), timings=dict(timings),
-                              reason=reason, K=K, crop_size=crop_size, jaw_width_px=jaw_px, search=gp,
-                              query=q.describe(), view_grasp=view_grasp, view_K=view.get("K", K),
-                              T_camera_view=view.get("T", np.eye(4)), view=view["view"],
-                              camera_tilt_deg=view["camera_tilt_deg"], table=None if located is None else located.table)
-
         loc = self._locate(depth, K, color, q, gen, {})
-        if loc.plane is not None:
-            view["camera_tilt_deg"] = view_tilt_deg(loc.plane.normal)
-        if loc.target is None:
-            return finish(f"no grasp: {loc.reason}", located=loc)
-        mask = loc.target.mask if region is None else region
+        tilt = None if loc.plane is None else view_tilt_deg(loc.plane.normal)
         where = "the target's mask" if region is None else "the search region"
+        common = dict(located=loc, K=K, camera_crop_size=crop_size, camera_tilt_deg=tilt, query=q.describe(),
+                      rng=gen, where=where, model=qm)
 
+        def problem(reason: str | None = None, **kw: Any) -> SearchProblem:
+            base: dict[str, Any] = dict(depth=depth, mask=None, view_K=K, crop_size=crop_size, view="camera",
+                                        T_camera_view=np.eye(4))
+            return SearchProblem(reason=reason, **{**common, **base, **kw})
+
+        if loc.target is None:
+            return problem(f"no grasp: {loc.reason}")
+        mask = loc.target.mask if region is None else region
         t = time.perf_counter()
-        s_depth, s_K, s_mask, s_crop = depth, K, mask, crop_size
-        tilt = view["camera_tilt_deg"]
         if cfg.view == "top_down" or (cfg.view == "auto" and loc.plane is not None and not self._camera_like_training(
                 loc.plane, tilt)):
             if loc.plane is None:
-                return finish("no grasp: a top-down view needs the table's plane, which was not found", located=loc)
+                return problem("no grasp: a top-down view needs the table's plane, which was not found")
             vv = self._top_down(depth, K, loc)
-            s_depth, s_K, s_mask = vv.depth, vv.K, vv.mask(mask)
+            s_mask = vv.mask(mask)
             s_crop = crop_size_for(vv.K, train_fx=cfg.train_fx, train_crop_size=cfg.train_crop_size,
                                    max_pixel_aspect_error=cfg.max_pixel_aspect_error, out_size=int(qm.image_size))
-            view.update(view="top_down", K=vv.K, T=vv.T_camera_view)
-            if not s_mask.any():
-                timings["view"] = time.perf_counter() - t
-                return finish(f"no grasp: {where} has no pixel in the top-down view", located=loc)
             timings["view"] = time.perf_counter() - t
-            t = time.perf_counter()
-        quality_fn = make_quality_fn(qm, s_depth, s_crop)
-        try:
-            gp = plan_grasp(s_depth, s_mask, quality_fn, method=cfg.search, budget=int(cfg.budget), rng=gen, K=s_K,
-                            config=cfg.grasp_search, **search_kwargs)
-        except SearchError as exc:
-            timings["search"] = time.perf_counter() - t
-            return finish(f"no grasp: no grasp inside {where} could be evaluated: {exc}", located=loc)
-        timings["search"] = time.perf_counter() - t
-
-        t = time.perf_counter()
-        u, v, z, theta = (float(x) for x in gp.grasp)
-        view_grasp = ImageGrasp(u=u, v=v, z=z, theta=theta)
-        pose = image_grasp_to_pose(view_grasp, s_K, None, width=cfg.gripper_width)
-        grasp = view_grasp
-        if view["view"] == "top_down":
-            pose = pose.transformed(view["T"], frame="camera")
-            grasp = _project_pose(pose, K)
-        jaw_px = float(cfg.gripper_width * K[0, 0] / grasp.z)
-        timings["pose"] = time.perf_counter() - t
-        return finish(None, located=loc, grasp=grasp, quality=float(gp.quality), pose=pose, jaw_px=jaw_px, gp=gp,
-                      view_grasp=view_grasp)
+            top = dict(depth=vv.depth, mask=s_mask, view_K=vv.K, crop_size=s_crop, view="top_down",
+                       T_camera_view=vv.T_camera_view)
+            if not s_mask.any():
+                return problem(f"no grasp: {where} has no pixel in the top-down view", **top)
+            return problem(**top)
+        return problem(mask=mask)
 
     def _camera_like_training(self, plane: Plane, tilt_deg: float) -> bool:
         """Whether the camera sees the table as the network's training cameras did (tilt and height)."""

@@ -59,6 +59,9 @@ COMMANDS = {
     "bench dataset": ["bench", "dataset", "--split", "primitives", "--objects", "1", "--poses", "1",
                       "--grasps-per-image", "4", "--repeats", "1"],
     "bench plan": ["bench", "plan", "--scenes", "1", "--searches", "random", "--budget", "2"],
+    "bench pipeline-search": ["bench", "pipeline-search", "--scenes", "1", "--objects", "1", "--methods", "random",
+                              "--repeats", "1", "--budget", "2", "--dense", "50", "--refine-top", "1",
+                              "--refine-rounds", "1", "--refine-samples", "5", "--no-progress"],
     "bench soak": ["bench", "soak", "--n", "1", "--checkpoints", "1", "--budget", "2", "--objects", "1"],
     "bench bo": ["bench", "bo", "--objects", "cuboid", "--methods", "random", "--repeats", "1", "--budget", "4",
                  "--grid-2d", "5", "--no-overhead", "--quiet"],
@@ -80,6 +83,8 @@ def test_command_json_is_strict(name: str, tmp_path: Path, capsys) -> None:
     argv = list(COMMANDS[name])
     if name == "episodes":
         argv += ["--out", str(tmp_path / "episodes")]
+    if name == "bench pipeline-search":
+        argv += ["--out", str(tmp_path / "pipeline_search")]
     if name == "bench stream":
         argv += ["--synthetic-out", str(tmp_path / "synthetic.h5")]
     if name == "bench bo --hand barrett":

@@ -113,6 +113,24 @@ def test_same_seed_same_plan(scene, model) -> None:
     assert a.quality == b.quality
 
 
+def test_search_problem_is_what_plan_searches(scene, model) -> None:
+    """Planner.search_problem + plan_grasp (the pipeline-search benchmark's path) repeat Planner.plan's search."""
+    from rtg.bo_search import grasp_objective, plan_grasp
+    from rtg.planning import Planner
+
+    planner = Planner(PlannerConfig(search="ucb", budget=8), model=model)
+    res = planner.plan(scene.depth, scene.K, scene.rgb, rng=5)
+    sp = planner.search_problem(scene.depth, scene.K, scene.rgb, rng=5)
+    assert sp.ok and sp.view == res.view and sp.mask.sum() == res.detection.mask.sum()
+    gp = plan_grasp(sp.depth, sp.mask, sp.quality_fn(), method="ucb", budget=8, rng=sp.rng,
+                    config=planner.config.grasp_search)
+    np.testing.assert_array_equal(gp.result.X, res.search.result.X)
+    np.testing.assert_array_equal(gp.result.y, res.search.result.y)
+    obj = grasp_objective(sp.depth, sp.mask, sp.quality_fn(), planner.config.grasp_search)
+    np.testing.assert_array_equal(obj.bounds, res.search.bounds)
+    np.testing.assert_array_equal(obj(gp.result.X), gp.result.y)
+
+
 def test_missing_pixels_are_handled(scene, model) -> None:
     depth = scene.depth.copy()
     rng = np.random.default_rng(0)
