@@ -5,7 +5,7 @@ JSON (``--json PATH``, default ``OUT/bench.json``): ``summary.methods[method]`` 
 ``network_evals_to_reach`` ({fraction: median, q1, q3 (null: among the runs that never reached it), reached,
 not_reached}), ``quality_at`` ({budget: median, q1, q3 of best-so-far / q*}), ``curve_median``,
 ``beats_dense`` (runs whose best exceeds the dense optimum), ``seconds_per_search``; ``summary.dense``
-(q*, its seconds, the refinement's gain over the uniform points), ``summary.skipped``, ``config``,
+(q*, its seconds, the best uniform point's fraction of q*), ``summary.skipped``, ``config``,
 ``scenes_run``, ``wall_seconds``.
 
 Every finished scene is appended to ``OUT/scenes.jsonl``; ``--resume`` continues an interrupted run from it

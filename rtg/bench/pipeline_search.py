@@ -195,7 +195,8 @@ def summarise(records: list[dict[str, Any]], cfg: PipelineSearchConfig) -> dict[
     """The per-method table from finished scene records (module docstring).
 
     Returns:
-        ``{"scenes_used", "skipped" [{scene, reason}], "dense" {q_star, seconds, refine_gain: median/q1/q3},
+        ``{"scenes_used", "skipped" [{scene, reason}], "dense" {q_star, seconds, uniform_fraction (the best uniform
+        point / q*): median/q1/q3},
         "methods" {method: {"tries_to_reach" {fraction: {median, q1, q3, reached, not_reached}},
         "network_evals_to_reach" (the same in network evaluations), "quality_at" {budget: {median, q1, q3}},
         "curve_median" (budget,), "beats_dense" {runs, of, max_ratio}, "seconds_per_search" {median, q1, q3},
@@ -210,8 +211,7 @@ def summarise(records: list[dict[str, Any]], cfg: PipelineSearchConfig) -> dict[
         return out
     q_star = np.array([r["dense"]["q_star"] for r in used])
     out["dense"] = {"q_star": _q(q_star), "seconds": _q(np.array([r["dense"]["seconds"] for r in used])),
-                    "refine_gain": _q(np.array([r["dense"]["q_star"] / r["dense"]["q_uniform"] - 1
-                                                if r["dense"]["q_uniform"] > 0 else 0.0 for r in used]))}
+                    "uniform_fraction": _q(np.array([r["dense"]["q_uniform"] for r in used]) / q_star)}
     for m in cfg.methods:
         frac, inside, secs, errors = [], [], [], 0
         for r in used:
