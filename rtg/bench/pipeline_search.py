@@ -200,7 +200,8 @@ def summarise(records: list[dict[str, Any]], cfg: PipelineSearchConfig) -> dict[
         "methods" {method: {"tries_to_reach" {fraction: {median, q1, q3, reached, not_reached}},
         "network_evals_to_reach" (the same in network evaluations), "quality_at" {budget: {median, q1, q3}},
         "curve_median" (budget,), "beats_dense" {runs, of, max_ratio}, "seconds_per_search" {median, q1, q3},
-        "errors"}}}``.
+        "errors"}}, "paired_vs_random" {method: {budget: {median_difference, wins, losses, ties, p_wilcoxon}}}
+        (:func:`_paired`; when random is among the methods)}``.
     """
     used = [r for r in records if "dense" in r and r["dense"]["q_star"] > 0]
     skipped = [{"scene": r["scene"], "reason": r.get("skipped") or f"q* = {r['dense']['q_star']:g} <= 0"}
@@ -237,7 +238,26 @@ def summarise(records: list[dict[str, Any]], cfg: PipelineSearchConfig) -> dict[
             "curve_median": np.median(F, axis=0).tolist(),
             "beats_dense": {"runs": int((best > 1).sum()), "of": len(F), "max_ratio": float(best.max())},
             "seconds_per_search": _q(np.array(secs)), "errors": errors}
+    if "random" in cfg.methods:
+        out["paired_vs_random"] = {m: {str(b): _paired(used, m, "random", b, cfg.repeats) for b in budgets}
+                                   for m in cfg.methods if m != "random"}
     return out
+
+
+def _paired(used: list[dict[str, Any]], a: str, b: str, budget: int, repeats: int) -> dict[str, Any]:
+    """Paired comparison of two methods on the same scenes: per scene the mean over the repeats of best-so-far /
+    q* after ``budget`` grasps; the median difference ``a − b``, scenes won / lost / tied by ``a``, and the
+    two-sided Wilcoxon signed-rank p-value (1 when every difference is 0)."""
+    from scipy.stats import wilcoxon
+
+    def per_scene(m: str) -> np.ndarray:
+        return np.array([np.mean([run["curve"][budget - 1] for run in r["runs"][m][:repeats]]) / r["dense"]["q_star"]
+                         for r in used])
+
+    d = per_scene(a) - per_scene(b)
+    p = 1.0 if not np.any(d != 0) else float(wilcoxon(d).pvalue)
+    return {"median_difference": float(np.median(d)), "wins": int((d > 0).sum()), "losses": int((d < 0).sum()),
+            "ties": int((d == 0).sum()), "p_wilcoxon": p}
 
 
 def _checkpoint(path: Path, cfg: PipelineSearchConfig, resume: bool) -> dict[int, dict[str, Any]]:

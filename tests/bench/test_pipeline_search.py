@@ -101,6 +101,20 @@ def test_summarise_counts_not_reached_and_beating_runs() -> None:
     assert e["beats_dense"] == {"runs": 1, "of": 4, "max_ratio": 1.25}
 
 
+
+def test_paired_comparison_on_the_same_scenes() -> None:
+    cfg = PipelineSearchConfig(methods=("ucb", "random"), repeats=1, budget=2, budgets=(1, 2))
+    recs = []
+    for i, (u, r) in enumerate([(0.5, 0.1), (0.6, 0.2), (0.3, 0.3), (0.1, 0.4)]):
+        rec = _record(i, 1.0, [[u, u]])
+        rec["runs"]["ucb"] = rec["runs"].pop("random")
+        rec["runs"]["random"] = _record(i, 1.0, [[r, r]])["runs"]["random"]
+        recs.append(rec)
+    p = summarise(recs, cfg)["paired_vs_random"]["ucb"]["2"]
+    assert (p["wins"], p["losses"], p["ties"]) == (2, 1, 1)
+    assert p["median_difference"] == pytest.approx(0.2) and 0 < p["p_wilcoxon"] <= 1
+
+
 def test_dense_optimum_finds_a_known_peak() -> None:
     depth = np.full((60, 80), 0.7)
     mask = np.zeros((60, 80), bool)
