@@ -41,7 +41,8 @@ from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspObjective, grasp_obj
 from rtg.errors import ConfigError, SearchError
 from rtg.jsonio import atomic_path, dumps
 
-__all__ = ["PipelineSearchConfig", "run_pipeline_search_benchmark", "summarise", "dense_optimum", "format_table"]
+__all__ = ["PipelineSearchConfig", "run_pipeline_search_benchmark", "summarise", "dense_optimum", "format_table",
+           "paired_episodes"]
 
 #: The scene kinds the benchmark accepts (the simulator's).
 SCENE_KINDS = ("tabletop", "realistic")
@@ -355,3 +356,48 @@ def format_table(result: dict[str, Any]) -> list[str]:
         cells += [_fmt(e["seconds_per_search"], 2), f"{e['beats_dense']['runs']}/{e['beats_dense']['of']}"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
+
+
+def paired_episodes(path: Path, a: str, b: str) -> dict[str, Any]:
+    """Paired comparison of two searches on the same episodes (an ``rtg episodes --search a,b`` log).
+
+    Args:
+        path: the run's ``episodes.jsonl`` (one record per episode and search: ``seed``, ``search``,
+            ``success``, ``quality``).
+        a, b: the two search names.
+
+    Returns:
+        ``{"episodes" (seeds with both), "successes" {a, b}, "only_a", "only_b" (discordant pairs),
+        "p_sign" (exact two-sided binomial test on the discordant pairs; 1 without any), "quality" {median a,
+        median b, median_difference, a_higher, b_higher, p_wilcoxon} (the network's quality of the grasp
+        executed, on the episodes where both searches planned one)}``.
+
+    Raises:
+        ConfigError: no episode has both searches.
+    """
+    from scipy.stats import binomtest, wilcoxon
+
+    by: dict[tuple[int, str], dict[str, Any]] = {}
+    for ln in Path(path).read_text().splitlines():
+        if ln.strip():
+            r = json.loads(ln)
+            by[(int(r["seed"]), r["search"])] = r
+    seeds = sorted(s for s, m in by if m == a and (s, b) in by)
+    if not seeds:
+        raise ConfigError(f"{path}: no episode was run with both {a!r} and {b!r}")
+    sa = np.array([bool(by[(s, a)]["success"]) for s in seeds])
+    sb = np.array([bool(by[(s, b)]["success"]) for s in seeds])
+    only_a, only_b = int((sa & ~sb).sum()), int((~sa & sb).sum())
+    qa = np.array([np.nan if by[(s, a)]["quality"] is None else by[(s, a)]["quality"] for s in seeds], float)
+    qb = np.array([np.nan if by[(s, b)]["quality"] is None else by[(s, b)]["quality"] for s in seeds], float)
+    ok = np.isfinite(qa) & np.isfinite(qb)
+    d = qa[ok] - qb[ok]
+    quality = {f"median_{a}": float(np.median(qa[ok])) if ok.any() else None,
+               f"median_{b}": float(np.median(qb[ok])) if ok.any() else None,
+               "median_difference": float(np.median(d)) if ok.any() else None,
+               f"{a}_higher": int((d > 0).sum()), f"{b}_higher": int((d < 0).sum()),
+               "p_wilcoxon": float(wilcoxon(d).pvalue) if np.any(d != 0) else 1.0}
+    return {"episodes": len(seeds), "searches": [a, b], "successes": {a: int(sa.sum()), b: int(sb.sum())},
+            "only_a": only_a, "only_b": only_b,
+            "p_sign": float(binomtest(only_a, only_a + only_b).pvalue) if only_a + only_b else 1.0,
+            "quality": quality}

@@ -9,7 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rtg.bench.pipeline_search import PipelineSearchConfig, dense_optimum, run_pipeline_search_benchmark, summarise
+from rtg.bench.pipeline_search import (
+    PipelineSearchConfig,
+    dense_optimum,
+    paired_episodes,
+    run_pipeline_search_benchmark,
+    summarise,
+)
 from rtg.bo_search import GraspSearchConfig, grasp_objective
 from rtg.errors import ConfigError
 
@@ -135,3 +141,17 @@ def test_bad_config_is_refused() -> None:
         PipelineSearchConfig(methods=("grid",))
     with pytest.raises(ConfigError, match="fractions"):
         PipelineSearchConfig(fractions=(1.5,))
+
+
+def test_paired_episodes(tmp_path: Path) -> None:
+    rows = [(0, "ucb", True, 0.9), (0, "random", False, 0.1), (1, "ucb", True, 0.8), (1, "random", True, 0.3),
+            (2, "ucb", False, None), (2, "random", True, 0.5), (3, "ucb", True, 0.7), (4, "random", True, 0.2)]
+    path = tmp_path / "episodes.jsonl"
+    path.write_text("".join(json.dumps({"seed": s, "search": m, "success": ok, "quality": q}) + "\n"
+                            for s, m, ok, q in rows))
+    p = paired_episodes(path, "ucb", "random")
+    assert p["episodes"] == 3 and p["successes"] == {"ucb": 2, "random": 2}  # seeds 3 and 4 lack a partner
+    assert (p["only_a"], p["only_b"], p["p_sign"]) == (1, 1, 1.0)
+    assert p["quality"]["ucb_higher"] == 2 and p["quality"]["median_difference"] == pytest.approx(0.65)
+    with pytest.raises(ConfigError, match="both"):
+        paired_episodes(path, "ucb", "cem")
