@@ -55,11 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "camera_height_range": Opt(metavar="M"),
         "discovery.workspace_px": Opt("--workspace-px", metavar="U,V;U,V;..."),
         "discovery.workspace_box_m": Opt("--workspace-box", metavar="X0,Y0,X1,Y1"),
+        "torch_threads": Opt("--threads", metavar="T"),
     })
     parser.add_argument("--seed", type=int, default=0, help="seed of discovery and search (default: 0)")
-    parser.add_argument("--threads", type=int, default=1, metavar="T",
-                        help="torch CPU threads: the search scores a few grasps at a time, which one thread does "
-                             "fastest on a shared machine (default: 1)")
     parser.add_argument("--out", default=None, metavar="DIR", help="write plan.png and plan.json into DIR")
     add_json_argument(parser)
 
@@ -71,11 +69,6 @@ def run(args: argparse.Namespace) -> int:
     query = Query.parse(args.query, name="--query")
     if args.seed < 0:
         raise ConfigError(f"--seed: expected an int >= 0, found {args.seed}")
-    if args.threads < 1:
-        raise ConfigError(f"--threads: expected an int >= 1, found {args.threads}")
-    import torch
-
-    torch.set_num_threads(args.threads)
     result, images = plan_files(args.depth, args.intrinsics, args.color, **kwargs_from_args(load_inputs, args),
                                 query=query, config=config_from_args(PlannerConfig, args), rng=args.seed)
     doc = result.to_dict()

@@ -75,6 +75,8 @@ class PlannerConfig:
             distance).
         discovery: settings of :class:`rtg.detect.GrabCutDiscovery`.
         grasp_search: settings of :func:`rtg.bo_search.plan_grasp`.
+        torch_threads: torch CPU threads while the search scores its few grasps at a time (the process's
+            setting is restored after each call); one is fastest, and far faster on a busy machine.
     """
 
     search: str = "ucb"
@@ -90,6 +92,7 @@ class PlannerConfig:
     virtual_distance: float = 0.70
     discovery: DiscoveryConfig = DiscoveryConfig()
     grasp_search: GraspSearchConfig = GraspSearchConfig()
+    torch_threads: int = 1
 
     def __post_init__(self) -> None:
         if self.search not in SEARCH_METHODS:
@@ -128,6 +131,9 @@ class PlannerConfig:
         if not isinstance(self.discovery, DiscoveryConfig):
             raise ConfigError(f"PlannerConfig.discovery: expected a DiscoveryConfig, found "
                               f"{type(self.discovery).__name__}")
+        if not (isinstance(self.torch_threads, (int, np.integer)) and not isinstance(self.torch_threads, bool)
+                and self.torch_threads >= 1):
+            raise ConfigError(f"PlannerConfig.torch_threads: expected an int >= 1, found {self.torch_threads!r}")
         if not isinstance(self.grasp_search, GraspSearchConfig):
             raise ConfigError(f"PlannerConfig.grasp_search: expected a GraspSearchConfig, found "
                               f"{type(self.grasp_search).__name__}")
@@ -419,7 +425,7 @@ class Planner:
         tilt = None if loc.plane is None else view_tilt_deg(loc.plane.normal)
         where = "the target's mask" if region is None else "the search region"
         common = dict(located=loc, K=K, camera_crop_size=crop_size, camera_tilt_deg=tilt, query=q.describe(),
-                      rng=gen, where=where, model=qm)
+                      rng=gen, where=where, model=qm, torch_threads=cfg.torch_threads)
 
         def problem(reason: str | None = None, **kw: Any) -> SearchProblem:
             base: dict[str, Any] = dict(depth=depth, mask=None, view_K=K, crop_size=crop_size, view="camera",

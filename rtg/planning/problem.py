@@ -64,6 +64,7 @@ class SearchProblem:
         rng: the generator the search draws from (after discovery drew from it).
         where: the searched region's name in messages.
         model: the GQ-CNN.
+        torch_threads: torch CPU threads of each network call (:func:`rtg.planning.scoring.make_quality_fn`).
     """
 
     reason: str | None
@@ -81,6 +82,7 @@ class SearchProblem:
     rng: np.random.Generator
     where: str
     model: Any
+    torch_threads: int | None = 1
 
     @property
     def ok(self) -> bool:
@@ -90,4 +92,4 @@ class SearchProblem:
     def quality_fn(self) -> Any:
         """The batched quality function the search maximises: ``(N, 4) [u, v, z, θ] -> (N,)`` success
         probabilities on the view's depth (:func:`rtg.planning.scoring.make_quality_fn`)."""
-        return make_quality_fn(self.model, self.depth, self.crop_size)
+        return make_quality_fn(self.model, self.depth, self.crop_size, torch_threads=self.torch_threads)

@@ -128,7 +128,8 @@ def test_search_problem_is_what_plan_searches(scene, model) -> None:
     np.testing.assert_array_equal(gp.result.y, res.search.result.y)
     obj = grasp_objective(sp.depth, sp.mask, sp.quality_fn(), planner.config.grasp_search)
     np.testing.assert_array_equal(obj.bounds, res.search.bounds)
-    np.testing.assert_array_equal(obj(gp.result.X), gp.result.y)
+    # one batch of all 8 instead of the search's batches: the network's float sums differ at ~1e-9
+    np.testing.assert_allclose(obj(gp.result.X), gp.result.y, rtol=1e-5, atol=1e-9)
 
 
 def test_missing_pixels_are_handled(scene, model) -> None:
