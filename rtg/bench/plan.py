@@ -64,15 +64,17 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
                            "quality": {}}
     with tempfile.TemporaryDirectory() as tmp:
         files = [_write_scene(seed + i, Path(tmp), scene) for i in range(scenes)]
+        # scene by scene, every method on it in turn: a drift of the machine's speed hits the methods alike
+        results: dict[str, list[Any]] = {s: [] for s in searches}
+        for i, (d, c, k) in enumerate(files):
+            for s in searches:
+                results[s].append(plan_files(d, k, c, model=model, search=s, budget=budget, rng=i)[0])
         for s in searches:
-            rows, found, top, quality = [], 0, 0, []
-            for i, (d, c, k) in enumerate(files):
-                r, _ = plan_files(d, k, c, model=model, search=s, budget=budget, rng=i)
-                rows.append(r.timings)
-                found += int(r.grasp is not None)
-                quality.append(np.nan if r.quality is None else float(r.quality))
-                top += int(r.view == "top_down")
-            out["top_down_views"][s] = top
+            rs = results[s]
+            rows = [r.timings for r in rs]
+            found = sum(int(r.grasp is not None) for r in rs)
+            quality = [np.nan if r.quality is None else float(r.quality) for r in rs]
+            out["top_down_views"][s] = sum(int(r.view == "top_down") for r in rs)
             keys = sorted({k for t in rows for k in t})
             out["searches"][s] = {k: float(np.median([t.get(k, 0.0) for t in rows])) for k in keys}
             out["grasps_found"][s] = found
