@@ -56,10 +56,10 @@ class GraspSearchConfig:
             batch is filled by the kriging believer.
         inner: the acquisition maximisation of the GP methods (:class:`~rtg.bo_search.optimize.InnerConfig`):
             here no DIRECT (its evaluations are one point at a time, which made it most of the search's time),
-            512 random points scored in one batch, then 20 L-BFGS-B iterations from the best 3 of them and of
-            the incumbents, polished jointly (one batched acquisition call per evaluation for all three
-            starts; as close to a dense maximisation as 10 iterations from each start alone, and faster);
-            ignored when ``inner=`` is passed to :func:`plan_grasp`.
+            512 random points scored in one batch, then 10 L-BFGS-B iterations from each of the best 3 of them
+            and of the incumbents; ignored when ``inner=`` is passed to :func:`plan_grasp`. The joint polish
+            (``InnerConfig(joint_polish=True, polish_maxiter=20)``) is faster but grasped fewer objects at a
+            budget of 20 (``BENCHMARKS.md``, "Soak").
     """
 
     depth_offset_min: float = DEPTH_OFFSET_RANGE[0]
@@ -67,7 +67,7 @@ class GraspSearchConfig:
     outside_value: float = 0.0
     bbox_margin_px: float = 0.0
     batch_size: int = 5
-    inner: InnerConfig = InnerConfig(direct_maxfun=0, n_random=512, polish_maxiter=20, joint_polish=True)
+    inner: InnerConfig = InnerConfig(direct_maxfun=0, n_random=512, polish_maxiter=10)
 
     def __post_init__(self) -> None:
         if not 0 <= self.depth_offset_min < self.depth_offset_max:
