@@ -143,7 +143,6 @@ def run_real_plan_benchmark(folder: str, *, search: str = "ucb", budget: int = 5
     from rtg.detect.query import Query
     from rtg.grasp_net import QualityModel
     from rtg.planning import Planner, PlannerConfig
-    from rtg.planning.virtual_view import top_down_view
 
     cv2.setNumThreads(1)
     model = QualityModel.load()
@@ -161,7 +160,8 @@ def run_real_plan_benchmark(folder: str, *, search: str = "ucb", budget: int = 5
             poly = ((float(u0), float(v0)), (float(u1), float(v0)), (float(u1), float(v1)), (float(u0), float(v1)))
             cfg = dataclasses.replace(base, discovery=dataclasses.replace(base.discovery, workspace_px=poly))
             t = time.perf_counter()
-            r = Planner(cfg, model=model).plan(depth, K, rgb, query=Query(), rng=seed)
+            planner = Planner(cfg, model=model)
+            r = planner.plan(depth, K, rgb, query=Query(), rng=seed)
             row: dict[str, Any] = {"frame": name, "object": i, "bbox": [int(v) for v in det.bbox],
                                    "seconds": time.perf_counter() - t, "reason": r.reason, "view": r.view,
                                    "quality": r.quality, "iou": None, "target_is_object": False,
@@ -169,13 +169,8 @@ def run_real_plan_benchmark(folder: str, *, search: str = "ucb", budget: int = 5
             if r.grasp is not None and r.detection is not None and r.view_grasp is not None:
                 iou = float(mask_iou(r.detection.mask, det.mask))
                 g = r.view_grasp
-                mask = r.detection.mask
-                if r.view == "top_down":  # judged where it was planned: the object's mask in the top-down view
-                    assert r.table is not None
-                    vv = top_down_view(depth, K, r.table.plane.normal, r.table.plane.offset,
-                                       np.asarray(r.detection.centroid_cam, dtype=np.float64),
-                                       distance=cfg.virtual_distance, focal=cfg.train_fx, shape=(480, 640))
-                    mask = vv.mask(r.detection.mask)
+                # judged where it was planned: the object's mask in that view (the same seed, the same problem)
+                mask = planner.search_problem(depth, K, rgb, query=Query(), rng=seed).mask
                 fx = float(np.asarray(r.view_K)[0, 0])
                 half_px = 0.5 * cfg.gripper_width * fx / g.z
                 centre, off, extent_px = _jaw_check(mask, g.u, g.v, g.theta, half_px)
