@@ -112,29 +112,21 @@ def maximize_acquisition(acq: Callable[[np.ndarray], np.ndarray], d: int, rng: n
     h = cfg.fd_step
     eye = np.eye(d)
 
-    def neg(u: np.ndarray) -> tuple[float, np.ndarray]:
-        # one batch: the point and its 2d central-difference neighbours (one-sided at the box faces)
-        up = np.minimum(u + h * eye, 1.0)
-        dn = np.maximum(u - h * eye, 0.0)
-        vals_ = np.asarray(acq(np.vstack([u[None, :], up, dn])), dtype=np.float64)
-        step = np.maximum(np.diag(up - dn), 1e-300)
-        g = (vals_[1 : d + 1] - vals_[d + 1 :]) / step
-        return -float(vals_[0]), -g
+    def neg(x: np.ndarray) -> tuple[float, np.ndarray]:
+        # k = x.size / d stacked points and their 2d central-difference neighbours (one-sided at the box faces)
+        # in one batch of k (1 + 2d) points: minus the sum of their acquisitions and its gradient (k d,)
+        U = x.reshape(-1, d)
+        k = U.shape[0]
+        up = np.minimum(U[:, None, :] + h * eye, 1.0)  # (k, d, d): point i moved up along axis j
+        dn = np.maximum(U[:, None, :] - h * eye, 0.0)
+        v = np.asarray(acq(np.vstack([U, up.reshape(-1, d), dn.reshape(-1, d)])), dtype=np.float64)
+        step = np.maximum(np.diagonal(up - dn, axis1=1, axis2=2), 1e-300)  # (k, d)
+        g = (v[k : k + k * d] - v[k + k * d :]).reshape(k, d) / step
+        return -float(np.sum(v[:k])), -g.ravel()
 
     if cfg.joint_polish and len(starts) > 1:
         k = len(starts)
-
-        def neg_joint(x: np.ndarray) -> tuple[float, np.ndarray]:
-            # every start and its 2d neighbours in one batch: (k + 2 k d, d)
-            U = x.reshape(k, d)
-            up = np.minimum(U[:, None, :] + h * eye, 1.0)  # (k, d, d): start i moved up along axis j
-            dn = np.maximum(U[:, None, :] - h * eye, 0.0)
-            v = np.asarray(acq(np.vstack([U, up.reshape(-1, d), dn.reshape(-1, d)])), dtype=np.float64)
-            step = np.maximum(np.diagonal(up - dn, axis1=1, axis2=2), 1e-300)  # (k, d)
-            g = (v[k : k + k * d] - v[k + k * d :]).reshape(k, d) / step
-            return -float(np.sum(v[:k])), -g.ravel()
-
-        res = scipy.optimize.minimize(neg_joint, np.ravel(starts), jac=True, method="L-BFGS-B",
+        res = scipy.optimize.minimize(neg, np.ravel(starts), jac=True, method="L-BFGS-B",
                                       bounds=[(0.0, 1.0)] * (k * d), options={"maxiter": cfg.polish_maxiter})
         ends = np.clip(res.x.reshape(k, d), 0.0, 1.0)
         v = np.asarray(acq(ends), dtype=np.float64)
