@@ -18,9 +18,11 @@ from rtg.bo_search.grasp_search import (
     GraspObjective,
     GraspPlan,
     GraspSearchConfig,
+    SearchFrame,
     grasp_bounds,
     grasp_objective,
     plan_grasp,
+    search_frame,
 )
 from rtg.bo_search.optimize import InnerConfig, maximize_acquisition
 from rtg.bo_search.search import Search, SearchResult, initial_design
@@ -34,6 +36,8 @@ __all__ = [
     "grasp_bounds",
     "grasp_objective",
     "GraspObjective",
+    "SearchFrame",
+    "search_frame",
     "GaussianProcess",
     "GPConfig",
     "as_bounds",

@@ -13,13 +13,14 @@ from rtg.errors import ConfigError
 __all__ = ["RandomSearch", "CEM", "fit_gmm"]
 
 class RandomSearch(Search):
-    """The slides' Monte-Carlo search: every point uniform in the bounds (no initial design)."""
+    """The slides' Monte-Carlo search: every point uniform in the bounds (no initial design), through the
+    ``design_map`` when there is one."""
 
     name = "random"
     default_n_init = 0
 
     def _propose(self, q: int, U: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform(size=(q, self.d))
+        return self._design(rng.uniform(size=(q, self.d)))
 
 
 

@@ -178,8 +178,10 @@ class _GPSearch(Search):
     def __init__(self, bounds: object, budget: int = 50, *, n_init: int | None = None, batch_size: int = 1,
                  periodic: object = None, init: str = "sobol", gp_config: GPConfig | None = None,
                  inner: InnerConfig | None = None, refit_every: int = 5, n_candidates: int = 3,
-                 warp: str = "power", uninformed: str = "acquisition") -> None:
-        super().__init__(bounds, budget, n_init=n_init, batch_size=batch_size, periodic=periodic, init=init)
+                 warp: str = "power", uninformed: str = "acquisition",
+                 design_map: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        super().__init__(bounds, budget, n_init=n_init, batch_size=batch_size, periodic=periodic, init=init,
+                         design_map=design_map)
         if warp not in WARPS:
             raise ConfigError(f"warp: expected one of {WARPS}, found {warp!r}")
         if uninformed not in UNINFORMED:

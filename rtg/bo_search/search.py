@@ -118,6 +118,10 @@ class Search:
         batch_size: points per round after the initial design (q ≥ 1).
         periodic: periods per dimension (see :class:`~rtg.bo_search.gp.GaussianProcess`), e.g. ``{3: np.pi}``.
         init: initial design ``"sobol"`` | ``"lhs"`` | ``"random"``.
+        design_map: maps the design's unit points (n, d) to the unit points (n, d) evaluated instead, or None;
+            it applies to the initial design and to the points a random search draws. The grasp search maps
+            the centre's coordinates onto the target's mask with it (:meth:`GraspObjective.design_map
+            <rtg.bo_search.grasp_search.GraspObjective.design_map>`) when no design point falls on the mask.
 
     Subclasses implement :meth:`_propose`.
     """
@@ -126,7 +130,8 @@ class Search:
     default_n_init = 5
 
     def __init__(self, bounds: object, budget: int = 50, *, n_init: int | None = None, batch_size: int = 1,
-                 periodic: object = None, init: str = "sobol") -> None:
+                 periodic: object = None, init: str = "sobol",
+                 design_map: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         self.bounds = as_bounds(bounds)
         self.d = self.bounds.shape[0]
         if not isinstance(budget, (int, np.integer)) or budget < 1:
@@ -145,6 +150,10 @@ class Search:
         if init not in ("sobol", "lhs", "random"):
             raise ConfigError(f"init: expected 'sobol', 'lhs' or 'random', found {init!r}")
         self.init = init
+        if design_map is not None and not callable(design_map):
+            raise ConfigError(f"design_map: expected None or a callable U (n, d) -> (n, d), found "
+                              f"{type(design_map).__name__}")
+        self.design_map = design_map
         self._span = self.bounds[:, 1] - self.bounds[:, 0]
 
     # ------------------------------------------------------------------ helpers
@@ -224,7 +233,16 @@ class Search:
         return {}
 
     def _initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        return initial_design(n, self.d, rng, self.init)
+        return self._design(initial_design(n, self.d, rng, self.init))
+
+    def _design(self, U: np.ndarray) -> np.ndarray:
+        """Design points (n, d) in the unit cube through ``design_map`` (unchanged without one)."""
+        if self.design_map is None:
+            return U
+        V = np.asarray(self.design_map(U), dtype=np.float64)
+        if V.shape != U.shape:
+            raise SearchError(f"design_map: expected shape {U.shape}, found {V.shape}")
+        return V
 
     def _propose(self, q: int, U: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Next q points (q, d) in the unit cube given the history U (n, d), y (n,) (NaN included)."""

@@ -92,10 +92,12 @@ def test_inner_optimiser_uses_candidates_at_the_boundary() -> None:
         InnerConfig(direct_maxfun=0, n_random=0)
 
 
+@pytest.mark.parametrize("polish", ["joint", "newton"])
 @pytest.mark.parametrize("d", [2, 4])
-def test_joint_polish_reaches_each_starts_own_maximum(d: int) -> None:
-    """Three bumps, one start on each: the joint L-BFGS-B run (one batched call for all starts) ends at the
-    tallest bump's peak, as polishing each start alone does, and at a value no worse than its best start."""
+def test_polishes_reach_each_starts_own_maximum(d: int, polish: str) -> None:
+    """Three bumps, one start on each: the joint L-BFGS-B run and the batched Newton polish (one batched call
+    for all starts) end at the tallest bump's peak, as L-BFGS-B from each start alone does, at a value no worse
+    than their best start."""
     rng = np.random.default_rng(d)
     centres = rng.uniform(0.15, 0.85, size=(3, d))
     heights = np.array([1.0, 0.8, 0.6])
@@ -105,12 +107,39 @@ def test_joint_polish_reaches_each_starts_own_maximum(d: int) -> None:
         return np.max(heights * np.exp(-r2 / (2 * 0.08**2)), axis=1)
 
     starts = centres + 0.03
-    joint = InnerConfig(direct_maxfun=0, n_random=1, n_polish=3, polish_maxiter=20, joint_polish=True)
+    batched = InnerConfig(direct_maxfun=0, n_random=1, n_polish=3, polish_maxiter=20, polish=polish)
     alone = InnerConfig(direct_maxfun=0, n_random=1, n_polish=3, polish_maxiter=20)
-    u, v = maximize_acquisition(acq, d, np.random.default_rng(0), config=joint, candidates=starts)
+    u, v = maximize_acquisition(acq, d, np.random.default_rng(0), config=batched, candidates=starts)
     u1, v1 = maximize_acquisition(acq, d, np.random.default_rng(0), config=alone, candidates=starts)
     np.testing.assert_allclose(u, centres[0], atol=2e-3)
     assert v == pytest.approx(v1, abs=1e-4) and v >= float(np.max(acq(starts)))
     assert v == pytest.approx(float(acq(u[None])[0]))
-    with pytest.raises(ConfigError, match="joint_polish"):
-        InnerConfig(joint_polish=1)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="polish"):
+        InnerConfig(polish="bfgs")
+
+
+def test_newton_polish_matches_lbfgsb_on_quadratics_with_active_bounds() -> None:
+    """Random concave quadratics in 4-D whose maxima lie inside the cube or beyond a face: the batched Newton
+    polish reaches SciPy's L-BFGS-B optimum (the reference), and no start ends below where it began."""
+    import scipy.optimize
+
+    from rtg.bo_search.optimize import newton_polish
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        A = rng.normal(size=(4, 4))
+        Q = A @ A.T + 0.5 * np.eye(4)  # positive definite: -Q is the Hessian
+        c = rng.uniform(-0.3, 1.3, size=4)  # some optima outside the cube: bounds active
+
+        def acq(U: np.ndarray, c: np.ndarray = c, Q: np.ndarray = Q) -> np.ndarray:
+            D = U - c
+            return -0.5 * np.einsum("ni,ij,nj->n", D, Q, D)
+
+        starts = rng.uniform(size=(3, 4))
+        X, v = newton_polish(acq, starts, maxiter=30)
+        assert np.all(v >= acq(starts) - 1e-12)
+        ref = scipy.optimize.minimize(lambda x, f=acq: -f(x[None])[0], starts[0],
+                                      jac=lambda x, c=c, Q=Q: Q @ (x - c), method="L-BFGS-B",
+                                      bounds=[(0, 1)] * 4, options={"gtol": 1e-12, "ftol": 1e-15})
+        np.testing.assert_allclose(v, -ref.fun, atol=1e-6)  # every start: the optimum is unique
+        assert np.all((X >= 0) & (X <= 1))
