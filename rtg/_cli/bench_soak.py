@@ -3,7 +3,8 @@
 JSON keys: ``checkpoints`` (per checkpoint: ``episodes``, ``rss_mb``, ``peak_rss_mb``, ``open_fds``,
 ``connected_pybullet_clients``, ``seconds``), ``rss_growth_mb`` (last − first checkpoint), ``crashes``
 (episodes whose ``run_episode`` raised instead of reporting a failed stage), ``grasped``,
-``seconds_per_episode``, ``config``.
+``seconds_per_episode``, ``episodes`` (per episode: ``seed``, ``grasped``, and ``crashed`` where it raised:
+two runs on the same seeds pair up episode by episode), ``config``.
 """
 
 from __future__ import annotations

@@ -58,7 +58,8 @@ def _connected_clients(max_id: int) -> int:
 
 
 def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
-    """Run ``cfg.n`` episodes in this process; returns the report (``checkpoints`` list, ``crashes``, ...)."""
+    """Run ``cfg.n`` episodes in this process; returns the report (``checkpoints`` list, ``crashes``,
+    ``episodes``: per episode its ``seed`` and whether it was ``grasped``, so that two runs pair up, ...)."""
     import pybullet as pb
     from tqdm import tqdm
 
@@ -71,13 +72,17 @@ def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
     marks, crashes, max_client = [], 0, 0
     t0 = time.perf_counter()
     grasped = 0
+    episodes: list[dict[str, Any]] = []
     for i in tqdm(range(cfg.n), desc="soak", disable=not progress):
         ec = EpisodeConfig(seed=cfg.seed + i, sim=SimConfig(num_objects=cfg.num_objects, object_split=cfg.object_split),
                            planner=PlannerConfig(search=cfg.search, budget=cfg.budget))
         try:
-            grasped += int(run_episode(ec, model=model).grasped)
+            ok = bool(run_episode(ec, model=model).grasped)
+            grasped += int(ok)
+            episodes.append({"seed": cfg.seed + i, "grasped": ok})
         except Exception:  # noqa: BLE001 - run_episode must never raise; count it and go on
             crashes += 1
+            episodes.append({"seed": cfg.seed + i, "grasped": False, "crashed": True})
         probe = pb.connect(pb.DIRECT)  # the next free client id tells how many were ever made
         max_client = max(max_client, probe)
         pb.disconnect(physicsClientId=probe)
@@ -98,4 +103,5 @@ def run_soak(cfg: SoakConfig, *, progress: bool = True) -> dict[str, Any]:
         "crashes": crashes,
         "grasped": grasped,
         "seconds_per_episode": last["seconds"] / cfg.n,
+        "episodes": episodes,
     }

@@ -15,3 +15,5 @@ def test_bench_soak_writes_json(tmp_path):
     assert data["crashes"] == 0 and data["config"]["n"] == 1
     (cp,) = data["checkpoints"]
     assert cp["episodes"] == 1 and cp["connected_pybullet_clients"] == 0 and cp["rss_mb"] > 0
+    (ep,) = data["episodes"]
+    assert ep["seed"] == 0 and ep["grasped"] == bool(data["grasped"])
