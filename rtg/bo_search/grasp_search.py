@@ -76,8 +76,8 @@ class GraspSearchConfig:
             here no DIRECT (its evaluations are one point at a time, which made it most of the search's time),
             512 random points scored in one batch, then at most 10 iterations of the batched projected Newton
             polish (``polish="newton"``) from the best 3 of them and of the incumbents at once; ignored when
-            ``inner=`` is passed to :func:`plan_grasp`. On the acquisitions of 12 plans it reached at least the
-            value of 10 L-BFGS-B iterations from each start in 97 % of them, in less than half the time
+            ``inner=`` is passed to :func:`plan_grasp`. On the 540 acquisitions of 12 plans it reached at least
+            the value of 10 L-BFGS-B iterations from each start in 92 % of them, in half the time
             (``BENCHMARKS.md``, "Planning on a user's image").
     """
 
