@@ -17,9 +17,9 @@
      Hessian's eigenvalues made negative, at least ``newton_min_curvature`` in size, so the direction always
      ascends; coordinates held at a face the gradient points out of), and a second batched call tries the
      step lengths 1, ½, …, ``2^-(newton_steps-1)`` projected onto the cube, keeping each start's best if it
-     improves. SciPy has no multi-start bound-constrained
-     minimiser that keeps the starts' line searches apart; for a cheap acquisition in a few dimensions the
-     time of ``"lbfgsb"`` is mostly the per-call overhead of one small call after another, which this avoids.
+     improves. SciPy has no multi-start bound-constrained minimiser that keeps the starts' line searches
+     apart; for a cheap acquisition in a few dimensions the time of ``"lbfgsb"`` is mostly the per-call
+     overhead of one small call after another, which this avoids.
 """
 
 from __future__ import annotations
