@@ -193,14 +193,13 @@ class GrabCutDiscovery:
             seed |= closed & ~valid
         if cfg.open_radius_px > 0:
             seed = cv2.morphologyEx(seed.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.open_radius_px)).astype(bool)
-        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB) if (rgb is not None and cfg.split_by_color) else None
         zt_med = float(np.median(zt)) if len(zt) else 1.0
         frag_px = max(1.0, cfg.fragment_radius_m * float(K[0, 0]) / max(zt_med, 1e-3))
         grounded = None
         if view_angle_deg(table, K) > cfg.base_view_angle_deg:
             with np.errstate(invalid="ignore"):
                 grounded = seed & (height < cfg.rest_tolerance_m + np.maximum(cfg.plane_threshold_m, 3 * sigma0 * z**2))
-        labels = self._regions(seed, depth, lab, grounded, frag_px, flying)
+        labels = self._regions(seed, depth, rgb if cfg.split_by_color else None, grounded, frag_px, flying)
         labels, rejected = self._on_table(labels, table, points, height, depth, K)
         n_regions = int(labels.max())
         if n_regions == 0:
@@ -326,11 +325,13 @@ class GrabCutDiscovery:
                      & (z <= zmax + thr) & (z >= zmin - thr))
         return int(above.sum()) >= 4
 
-    def _regions(self, seed: np.ndarray, depth: np.ndarray, lab: np.ndarray | None,
+    def _regions(self, seed: np.ndarray, depth: np.ndarray, rgb: np.ndarray | None,
                  grounded: np.ndarray | None = None, frag_px: float = 6.0,
                  flying: np.ndarray | None = None) -> np.ndarray:
         """Candidate regions of the seed mask: (H, W) int32 labels 0 (none) or 1..R.
 
+        ``rgb``: (H, W, 3) uint8 colour, whose CIELAB values split a region by colour (converted in each
+        region's bounding box only), or None (no colour split);
         ``grounded``: (H, W) bool pixels at the table's height (see :meth:`_split_color`), or None;
         ``frag_px``: ``fragment_radius_m`` in pixels; ``flying``: (H, W) bool flying pixels (dropped from the
         depth, they still cut regions like the far side of a depth step), or None.
@@ -351,9 +352,10 @@ class GrabCutDiscovery:
             region = comp[sl] == i
             parts = self._split_depth(region, cut[sl], frag_px, depth[sl])
             pieces: list[np.ndarray] = []
+            lab = None if rgb is None else cv2.cvtColor(np.ascontiguousarray(rgb[sl]), cv2.COLOR_RGB2LAB)
             for p in parts:
                 if lab is not None:
-                    pieces.extend(self._split_color(p, lab[sl], cfg.max_color_splits,
+                    pieces.extend(self._split_color(p, lab, cfg.max_color_splits,
                                                     None if grounded is None else grounded[sl], frag_px))
                 else:
                     pieces.append(p)

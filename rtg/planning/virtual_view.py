@@ -28,10 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
-from scipy import ndimage
 
-from rtg.camera import backproject_pixels
 from rtg.errors import InputError
 
 __all__ = ["VirtualView", "top_down_view", "view_tilt_deg"]
@@ -72,9 +71,10 @@ class VirtualView:
         out = np.zeros(self.depth.shape, bool)
         out[px[:, 1], px[:, 0]] = True
         if close_px > 0 and out.any():
-            st = np.ones((2 * close_px + 1, 2 * close_px + 1), bool)
-            out = ndimage.binary_closing(np.pad(out, close_px + 1), structure=st)[close_px + 1:-close_px - 1,
-                                                                                 close_px + 1:-close_px - 1]
+            c = int(close_px)
+            st = np.ones((2 * c + 1, 2 * c + 1), np.uint8)
+            padded = np.pad(out, c + 1).astype(np.uint8)
+            out = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, st)[c + 1 : -c - 1, c + 1 : -c - 1].astype(bool)
         return out & np.isfinite(self.depth)
 
 
@@ -113,7 +113,9 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
     Raises:
         InputError: shapes, a non-unit or degenerate normal, a non-positive distance or focal length.
     """
-    depth = np.asarray(depth, dtype=np.float64)
+    depth = np.asarray(depth)
+    if not np.issubdtype(depth.dtype, np.floating):
+        depth = depth.astype(np.float64)
     K = np.asarray(K, dtype=np.float64)
     n = np.asarray(normal, dtype=np.float64).reshape(-1)
     c = np.asarray(center, dtype=np.float64).reshape(-1)
@@ -142,32 +144,47 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
 
     H, W = depth.shape
     valid = np.isfinite(depth) & (depth > 0)
-    v, u = np.nonzero(valid)
-    pts = backproject_pixels(np.column_stack([u, v]), depth[v, u], K)
-    pv = (pts - C_v) @ R  # real → virtual: R^T (p − C_v), row-wise
+    flat = np.flatnonzero(valid)
+    v, u = np.divmod(flat, W)
+    zr = depth.reshape(-1)[flat].astype(np.float64)  # real depth of each valid pixel, metres
+    # every real pixel's ray r = K⁻¹ (u, v, 1) is affine in u and v: its components, and the virtual-frame
+    # coordinates pv = Rᵀ (z r − C_v) of its point, come from per-column and per-row tables
+    Ki = np.linalg.inv(K)
+    A = R.T @ Ki  # (3, 3): pv = z · A (u, v, 1) − Rᵀ C_v
+    b = R.T @ C_v
+    uc, vr = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
+
+    def affine(M: np.ndarray, k: int) -> np.ndarray:
+        return (M[k, 0] * uc)[u] + (M[k, 1] * vr + M[k, 2])[v]
+
+    pz = zr * affine(A, 2) - b[2]
     pixels = np.full((H, W, 2), -1, np.int64)
     out = np.full(h * w, np.inf)
-    front = pv[:, 2] > 1e-6
+    front = pz > 1e-6
     if front.any():
-        pf, zf = pv[front], pv[front, 2]
-        uf = Kv[0, 0] * pf[:, 0] / zf + Kv[0, 2]
-        vf = Kv[1, 1] * pf[:, 1] / zf + Kv[1, 2]
+        if not front.all():
+            flat, u, v, zr, pz = flat[front], u[front], v[front], zr[front], pz[front]
+        uf = Kv[0, 0] * (zr * affine(A, 0) - b[0]) / pz + Kv[0, 2]
+        vf = Kv[1, 1] * (zr * affine(A, 1) - b[1]) / pz + Kv[1, 2]
         uu, vv = np.rint(uf).astype(np.int64), np.rint(vf).astype(np.int64)
         inside = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
-        rows, cols = v[front][inside], u[front][inside]
-        pixels[rows, cols, 0], pixels[rows, cols, 1] = uu[inside], vv[inside]
+        pix = pixels.reshape(-1, 2)
+        pix[flat[inside], 0], pix[flat[inside], 1] = uu[inside], vv[inside]
         # each real pixel covers z / fx metres across its ray, stretched by 1 / |cos| where the ray grazes the
         # table: splat it over that footprint in virtual pixels (nearest point wins), at most a 7 × 7 square.
         # The points of radius r are z-buffered at their own pixel, then spread over the (2r + 1)² square by a
-        # minimum filter: the same nearest-point-wins result as splatting every point over its square
-        # (on an image padded by the largest radius, so that points just outside the view reach its border)
+        # minimum filter (an erosion): the same nearest-point-wins result as splatting every point over its
+        # square (on an image padded by the largest radius, so that points just outside the view reach its
+        # border)
         p = int(max(0, max_splat_radius))
         hp, wp = h + 2 * p, w + 2 * p
         near = (uu >= -p) & (uu < w + p) & (vv >= -p) & (vv < h + p)
-        pn, zn = pts[front][near], zf[near]
-        ray = pn / np.linalg.norm(pn, axis=1, keepdims=True)
-        cos = np.maximum(np.abs(ray @ n), 0.2)
-        size = (pn[:, 2] / K[0, 0]) / cos * Kv[0, 0] / zn
+        un, vn, zn, pzn = u[near], v[near], zr[near], pz[near]
+        r0 = (Ki[0, 0] * uc)[un] + (Ki[0, 1] * vr + Ki[0, 2])[vn]
+        r1 = (Ki[1, 0] * uc)[un] + (Ki[1, 1] * vr + Ki[1, 2])[vn]
+        r2 = (Ki[2, 0] * uc)[un] + (Ki[2, 1] * vr + Ki[2, 2])[vn]
+        cos = np.maximum(np.abs(r0 * n[0] + r1 * n[1] + r2 * n[2]) / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2), 0.2)
+        size = (zn * r2 / K[0, 0]) / cos * Kv[0, 0] / pzn
         rn = np.clip(np.ceil((size - 1.0) / 2.0), 0, max_splat_radius).astype(np.int64)
         idx = (vv[near] + p) * wp + (uu[near] + p)
         padded = np.full((hp, wp), np.inf)
@@ -175,12 +192,12 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
             sel = rn == r
             if not sel.any():
                 continue
-            zr = np.full(hp * wp, np.inf)
-            np.minimum.at(zr, idx[sel], zn[sel])
-            zr = zr.reshape(hp, wp)
-            if r > 0:
-                zr = ndimage.minimum_filter(zr, size=2 * int(r) + 1, mode="constant", cval=np.inf)
-            np.minimum(padded, zr, out=padded)
+            zb = np.full(hp * wp, np.inf)
+            np.minimum.at(zb, idx[sel], pzn[sel])
+            zb = zb.reshape(hp, wp)
+            if r > 0:  # cv2's erosion pads with +inf
+                zb = cv2.erode(zb, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+            np.minimum(padded, zb, out=padded)
         out = padded[p : p + h, p : p + w].reshape(-1).copy()
     vd = out.reshape(h, w)
     vd[~np.isfinite(vd)] = np.nan
@@ -188,8 +205,9 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
         ok = np.isfinite(vd)
         if ok.all() or not ok.any():
             break
-        s = ndimage.uniform_filter(np.where(ok, vd, 0.0), size=3, mode="constant")
-        k = ndimage.uniform_filter(ok.astype(np.float64), size=3, mode="constant")
-        fill = ~ok & (k >= 4.0 / 9.0)  # a gap with at least 4 valid neighbours: between samples, not a hole
+        box = dict(ksize=(3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
+        s = cv2.boxFilter(np.where(ok, vd, 0.0), -1, **box)
+        k = cv2.boxFilter(ok.astype(np.float64), -1, **box)
+        fill = ~ok & (k >= 4.0)  # a gap with at least 4 valid neighbours: between samples, not a hole
         vd[fill] = s[fill] / k[fill]
     return VirtualView(depth=vd.astype(np.float32), K=Kv, T_camera_view=T, pixels=pixels)
