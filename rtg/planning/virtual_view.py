@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from rtg.errors import InputError
 
@@ -205,9 +206,8 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
         ok = np.isfinite(vd)
         if ok.all() or not ok.any():
             break
-        box = dict(ksize=(3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
-        s = cv2.boxFilter(np.where(ok, vd, 0.0), -1, **box)
-        k = cv2.boxFilter(ok.astype(np.float64), -1, **box)
-        fill = ~ok & (k >= 4.0)  # a gap with at least 4 valid neighbours: between samples, not a hole
+        s = ndimage.uniform_filter(np.where(ok, vd, 0.0), size=3, mode="constant")
+        k = ndimage.uniform_filter(ok.astype(np.float64), size=3, mode="constant")
+        fill = ~ok & (k >= 4.0 / 9.0)  # a gap with at least 4 valid neighbours: between samples, not a hole
         vd[fill] = s[fill] / k[fill]
     return VirtualView(depth=vd.astype(np.float32), K=Kv, T_camera_view=T, pixels=pixels)
