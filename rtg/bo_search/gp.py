@@ -221,7 +221,12 @@ class GaussianProcess:
         if self.config.kernel == "rbf":
             return np.exp(-0.5 * r2)
         r = np.sqrt(np.maximum(r2, 0.0))
-        return (1.0 + _SQRT5 * r + (5.0 / 3.0) * r2) * np.exp(-_SQRT5 * r)
+        t = _SQRT5 * r
+        out = 1.0 + t
+        out += (5.0 / 3.0) * r2
+        np.negative(t, out=t)
+        out *= np.exp(t, out=t)  # (1 + √5 r + 5r²/3) · exp(−√5 r)
+        return out
 
     def _kernel_unit(self, A: np.ndarray, B: np.ndarray, ls: np.ndarray, s2: float) -> np.ndarray:
         return s2 * self._profile(self._cross_r2(A, B, ls))
@@ -428,14 +433,18 @@ class GaussianProcess:
         if X.shape[1] != self.d:
             raise InputError(f"X: expected shape (m, {self.d}), found {X.shape}")
         FA = self._features(self.to_unit(X), self.lengthscales_)
-        r2 = np.maximum(np.sum(FA * FA, axis=1)[:, None] + self._Fn[None, :] - 2.0 * (FA @ self._F.T), 0.0)
-        Ks = self.signal_var_ * self._profile(r2)  # (m, n)
+        cross = FA @ self._F.T
+        cross *= 2.0
+        r2 = np.sum(FA * FA, axis=1)[:, None] + self._Fn[None, :]
+        r2 -= cross
+        Ks = self._profile(np.maximum(r2, 0.0, out=r2))  # (m, n)
+        Ks *= self.signal_var_
         mu = Ks @ self._alpha
         V = Ks @ self._Linv.T  # (m, n) = (L⁻¹ Ksᵀ)ᵀ
         var = self.signal_var_ - np.einsum("mn,mn->m", V, V)
         if include_noise:
-            var = var + self.noise_var_
-        return mu, np.sqrt(np.maximum(var, 0.0))
+            var += self.noise_var_
+        return mu, np.sqrt(np.maximum(var, 0.0, out=var), out=var)
 
     def predict(self, X: np.ndarray, *, return_std: bool = True, include_noise: bool = False):
         """Posterior mean (and standard deviation) of f at X, in the units of y.

@@ -220,6 +220,7 @@ def newton_polish(acq: Callable[[np.ndarray], np.ndarray], starts: np.ndarray, *
     active = np.ones(k, dtype=bool)
     alphas = 0.5 ** np.arange(n_steps)
     i, j = np.triu_indices(d, 1)
+    ar = np.arange(d)
     for _ in range(maxiter):
         idx = np.nonzero(active)[0]
         if not idx.size:
@@ -234,8 +235,8 @@ def newton_polish(acq: Callable[[np.ndarray], np.ndarray], starts: np.ndarray, *
                 break
         f0, fp, fm = f[:, 0], f[:, 1 : 1 + d], f[:, 1 + d : 1 + 2 * d]
         g = (fp - fm) / (2 * h)
-        Hs = np.zeros((idx.size, d, d))
-        Hs[:, np.arange(d), np.arange(d)] = (fp - 2 * f0[:, None] + fm) / h**2
+        Hs = np.empty((idx.size, d, d))  # every entry is set below
+        Hs[:, ar, ar] = (fp - 2 * f0[:, None] + fm) / h**2
         if i.size:
             n = i.size
             q = f[:, 1 + 2 * d :].reshape(idx.size, 4, n)
@@ -246,10 +247,11 @@ def newton_polish(acq: Callable[[np.ndarray], np.ndarray], starts: np.ndarray, *
         # 1982): their rows and columns leave the Newton system, so the step cannot be undone by the projection
         Xi = X[idx]
         held = ((Xi <= 2 * h) & (g < 0)) | ((Xi >= 1 - 2 * h) & (g > 0))
-        free = ~held
-        Hs = np.where(free[:, :, None] & free[:, None, :], Hs, 0.0)
-        Hs[:, np.arange(d), np.arange(d)] = np.where(free, Hs[:, np.arange(d), np.arange(d)], -1.0)
-        g = np.where(free, g, 0.0)
+        if held.any():
+            free = ~held
+            Hs = np.where(free[:, :, None] & free[:, None, :], Hs, 0.0)
+            Hs[:, ar, ar] = np.where(free, Hs[:, ar, ar], -1.0)
+            g = np.where(free, g, 0.0)
         lam, V = np.linalg.eigh(Hs)
         lam = -np.maximum(np.abs(lam), min_curvature)  # negative definite: an ascent direction
         step = -np.einsum("kij,kj->ki", V, np.einsum("kji,kj->ki", V, g) / lam)
