@@ -1,7 +1,10 @@
 """``rtg bench plan``: seconds from files to grasp (``rtg plan``) on 640×480 World scenes.
 
+Each scene is planned ``--repeats`` times per search and its fastest plan counts (the plans are identical).
 JSON keys: ``searches`` ({search: median seconds per stage: ``load``, ``validate``, ``discover``, ``select``,
-``view`` (top-down view only), ``search``, ``pose``, ``total``}), ``model_load_seconds`` (torch import +
+``view`` (top-down view only), ``search``, ``pose``, ``total``}), ``total_all_repeats`` (per search, the median
+total over every plan, repeats included), ``deterministic`` (every repeat found the same grasp),
+``model_load_seconds`` (torch import +
 checkpoint load, paid once per process), ``grasps_found`` and ``top_down_views`` (scenes with a grasp, and
 scenes planned in the virtual top-down view, per search), ``quality`` (per search: the network's quality of
 the grasp found, ``mean`` and ``per_scene``), ``config``.
@@ -23,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rtg.sim.config import SCENES
 
     add_config_arguments(parser, run_plan_benchmark, {"scenes": None, "searches": None, "budget": None, "seed": None,
-                                                      "scene": Opt(choices=SCENES)})
+                                                      "scene": Opt(choices=SCENES), "repeats": None})
     parser.add_argument("--real", default=None, metavar="DIR",
                         help="instead: every object of the recorded frames in DIR (NAME-color.png, NAME-depth.png "
                              "in mm, camera_params.json) planned on alone, a workspace around it "

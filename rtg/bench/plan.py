@@ -3,6 +3,8 @@
 Each scene's depth (16-bit PNG, millimetres), colour (PNG) and intrinsics (JSON) are written to a temporary
 folder and planned on with :func:`rtg.planning.plan_files`, the model loaded once (the warm case of a
 long-running process; the cost of a fresh process — torch import and checkpoint load — is timed separately).
+Each plan is repeated and the fastest repeat of each scene counts, as ``timeit`` reports the best of its
+repeats: on a shared machine a plan is only ever slowed by what else runs, never sped up.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from rtg.errors import ConfigError
 from rtg.jsonio import write_json
 
 __all__ = ["run_plan_benchmark"]
@@ -37,11 +40,17 @@ def _write_scene(seed: int, folder: Path, scene: str) -> tuple[Path, Path, Path]
 
 
 def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei", "random", "cem"),
-                       budget: int = 50, seed: int = 0, scene: str = "tabletop") -> dict[str, Any]:
-    """Median ``timings`` per search over ``scenes`` scenes; keys ``searches`` ({search: {stage: s}}),
-    ``model_load_seconds``, ``grasps_found`` and ``top_down_views`` per search, ``quality`` per search (the
-    network's quality of the grasp found: ``mean`` over the scenes with a grasp, ``per_scene``, NaN without
-    one), ``config``.
+                       budget: int = 50, seed: int = 0, scene: str = "tabletop", repeats: int = 3) -> dict[str, Any]:
+    """Median ``timings`` per search over ``scenes`` scenes, each scene's fastest of ``repeats`` identical plans.
+
+    Keys: ``searches`` ({search: {stage: s}}, the stage medians over the scenes of each scene's fastest
+    repeat), ``total_all_repeats`` ({search: median total over every plan, repeats included}: the figure with
+    whatever else the machine did meanwhile), ``model_load_seconds``, ``grasps_found`` and ``top_down_views``
+    per search, ``quality`` per search (the network's quality of the grasp found: ``mean`` over the scenes with
+    a grasp, ``per_scene``, NaN without one), ``deterministic`` (every repeat found the same grasp), ``config``.
+
+    A plan is deterministic (same seed, same grasp), so its repeats do the same work: the fastest is the one
+    least slowed by other processes on the machine, whose speed drifts by ±20 % within minutes.
 
     Args:
         scenes: 640×480 World scenes planned on (3 test objects each); scene i uses seed ``seed + i``.
@@ -50,7 +59,13 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
         seed: seed of the first scene.
         scene: the simulator's scene kind, ``"tabletop"`` or ``"realistic"`` (drawn cameras up to 60° from the
             table's normal, sensor noise and holes: the planner then often plans in its top-down view).
+        repeats: plans per scene and search (≥ 1), all methods in turn within each repeat.
+
+    Raises:
+        ConfigError: ``repeats`` < 1 or ``scenes`` < 1.
     """
+    if repeats < 1 or scenes < 1:
+        raise ConfigError(f"run_plan_benchmark: scenes >= 1 and repeats >= 1 expected, found {scenes}, {repeats}")
     t0 = time.perf_counter()
     from rtg.grasp_net import QualityModel
 
@@ -59,17 +74,26 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
     from rtg.planning import plan_files
 
     out: dict[str, Any] = {"config": {"scenes": scenes, "budget": budget, "seed": seed, "searches": list(searches),
-                                      "scene": scene},
-                           "model_load_seconds": load_s, "searches": {}, "grasps_found": {}, "top_down_views": {},
-                           "quality": {}}
+                                      "scene": scene, "repeats": repeats},
+                           "model_load_seconds": load_s, "searches": {}, "total_all_repeats": {}, "grasps_found": {},
+                           "top_down_views": {}, "quality": {}, "deterministic": True}
     with tempfile.TemporaryDirectory() as tmp:
         files = [_write_scene(seed + i, Path(tmp), scene) for i in range(scenes)]
         # scene by scene, every method on it in turn: a drift of the machine's speed hits the methods alike
         results: dict[str, list[Any]] = {s: [] for s in searches}
+        every: dict[str, list[float]] = {s: [] for s in searches}
         for i, (d, c, k) in enumerate(files):
+            runs: dict[str, list[Any]] = {s: [] for s in searches}
+            for _ in range(repeats):
+                for s in searches:
+                    runs[s].append(plan_files(d, k, c, model=model, search=s, budget=budget, rng=i)[0])
             for s in searches:
-                results[s].append(plan_files(d, k, c, model=model, search=s, budget=budget, rng=i)[0])
+                rs = runs[s]
+                every[s].extend(r.timings["total"] for r in rs)
+                out["deterministic"] &= all(_same_grasp(r, rs[0]) for r in rs)
+                results[s].append(min(rs, key=lambda r: r.timings["total"]))
         for s in searches:
+            out["total_all_repeats"][s] = float(np.median(every[s]))
             rs = results[s]
             rows = [r.timings for r in rs]
             found = sum(int(r.grasp is not None) for r in rs)
@@ -80,6 +104,13 @@ def run_plan_benchmark(scenes: int = 5, searches: tuple[str, ...] = ("ucb", "ei"
             out["grasps_found"][s] = found
             out["quality"][s] = {"mean": float(np.nanmean(quality)) if found else None, "per_scene": quality}
     return out
+
+
+def _same_grasp(a: Any, b: Any) -> bool:
+    """Whether two plan results found the same grasp (both none, or equal (u, v, z, θ) and quality)."""
+    if a.grasp is None or b.grasp is None:
+        return a.grasp is None and b.grasp is None
+    return bool(a.grasp == b.grasp and a.quality == b.quality)
 
 
 def _jaw_check(mask: np.ndarray, u: float, v: float, theta: float, half_px: float) -> tuple[bool, bool, float]:

@@ -9,10 +9,15 @@ from rtg.cli import main
 
 def test_bench_plan_writes_json(tmp_path):
     path = tmp_path / "plan.json"
-    assert main(["bench", "plan", "--scenes", "1", "--searches", "cem", "--budget", "10", "--json", str(path)]) == 0
+    assert main(["bench", "plan", "--scenes", "1", "--searches", "cem", "--budget", "10", "--repeats", "2",
+                 "--json", str(path)]) == 0
     data = json.loads(path.read_text())
-    assert data["config"] == {"scenes": 1, "budget": 10, "seed": 0, "searches": ["cem"], "scene": "tabletop"}
+    assert data["config"] == {"scenes": 1, "budget": 10, "seed": 0, "searches": ["cem"], "scene": "tabletop",
+                              "repeats": 2}
     assert data["top_down_views"] == {"cem": 0}
+    assert data["deterministic"] is True  # the two repeats found the same grasp
+    # the fastest repeat counts: its total is at most the median of both
+    assert 0 < data["searches"]["cem"]["total"] <= data["total_all_repeats"]["cem"]
     assert 0 <= data["grasps_found"]["cem"] <= 1 and data["model_load_seconds"] > 0
     assert set(data["searches"]) == {"cem"}
     q = data["quality"]["cem"]
@@ -33,6 +38,16 @@ def test_jaw_check_on_a_bar() -> None:
     assert _jaw_check(mask, 40.0, 30.0, 0.0, 8.0)[1] is False
     assert _jaw_check(mask, 40.0, 30.0, np.pi / 2, 15.0)[1] is False
     assert _jaw_check(mask, 10.0, 30.0, 0.0, 15.0) == (False, True, 0.0)  # centre off the bar: no extent
+
+
+def test_plan_benchmark_rejects_no_repeats() -> None:
+    import pytest
+
+    from rtg.bench.plan import run_plan_benchmark
+    from rtg.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="repeats"):
+        run_plan_benchmark(scenes=1, repeats=0)
 
 
 def test_real_plan_benchmark_on_recorded_files(tmp_path) -> None:
