@@ -66,15 +66,21 @@ def expected_improvement(mu: np.ndarray, sigma: np.ndarray, best: float, xi: flo
     mu = np.asarray(mu, dtype=np.float64)
     sigma = np.asarray(sigma, dtype=np.float64)
     imp = mu - best - xi
-    out = np.maximum(imp, 0.0)
     pos = sigma > 0
+    if pos.all():  # the usual case: no σ = 0 point, no masking
+        return _ei_positive(imp, sigma)
+    out = np.maximum(imp, 0.0)
     if np.any(pos):
-        s = sigma[pos]
-        z = imp[pos] / s
-        cdf = 0.5 * erfc(-z * _INV_SQRT2)
-        pdf = _INV_SQRT2PI * np.exp(-0.5 * z * z)
-        out[pos] = np.maximum(s * (z * cdf + pdf), 0.0)
+        out[pos] = _ei_positive(imp[pos], sigma[pos])
     return out
+
+
+def _ei_positive(imp: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """EI from the improvements ``imp`` (m,) and standard deviations ``s`` (m,) > 0: (m,) float64 ≥ 0."""
+    z = imp / s
+    cdf = 0.5 * erfc(-z * _INV_SQRT2)
+    pdf = _INV_SQRT2PI * np.exp(-0.5 * z * z)
+    return np.maximum(s * (z * cdf + pdf), 0.0)
 
 
 def srinivas_beta(t: int, d: int, *, delta: float = 0.1, scale: float = 0.2, n_grid: int = 100,

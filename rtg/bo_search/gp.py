@@ -294,11 +294,15 @@ class GaussianProcess:
             dk_fac = Ks  # dk/dlogℓᵢ = k · Dᵢ²
         else:
             r = np.sqrt(np.maximum(r2, 0.0))
-            e = np.exp(-_SQRT5 * r)
-            Ks = s2 * (1.0 + _SQRT5 * r + (5.0 / 3.0) * r2) * e
-            dk_fac = s2 * (5.0 / 3.0) * (1.0 + _SQRT5 * r) * e  # dk/dlogℓᵢ = fac · Dᵢ²
+            t = _SQRT5 * r
+            e = np.exp(np.negative(t))
+            u = 1.0 + t
+            Ks = s2 * (u + (5.0 / 3.0) * r2)
+            Ks *= e
+            dk_fac = s2 * (5.0 / 3.0) * u
+            dk_fac *= e  # dk/dlogℓᵢ = fac · Dᵢ²
         K = Ks.copy()
-        K[np.diag_indices(n)] += sn2
+        K.flat[:: n + 1] += sn2
         try:
             L, _ = self._cholesky(K)
         except SearchError:
