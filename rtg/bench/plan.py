@@ -116,7 +116,15 @@ def _same_grasp(a: Any, b: Any) -> bool:
 def _jaw_check(mask: np.ndarray, u: float, v: float, theta: float, half_px: float) -> tuple[bool, bool, float]:
     """Along the jaw line through (u, v) at angle θ in an image with the object's ``mask`` (H, W) bool:
     (centre on the mask, both fingertips at ``half_px`` from the centre off it, the mask's extent along the line
-    through the centre in pixels)."""
+    through the centre in pixels).
+
+    The mask's holes are filled first: a pixel without depth inside the object (a dark or shiny patch, a
+    shadow of the top-down view) is part of the object, so it neither ends its extent nor counts as a place
+    where a fingertip is off it.
+    """
+    from scipy import ndimage
+
+    mask = ndimage.binary_fill_holes(np.asarray(mask, dtype=bool))
     H, W = mask.shape
 
     def on(t: float) -> bool:

@@ -38,6 +38,12 @@ def test_jaw_check_on_a_bar() -> None:
     assert _jaw_check(mask, 40.0, 30.0, 0.0, 8.0)[1] is False
     assert _jaw_check(mask, 40.0, 30.0, np.pi / 2, 15.0)[1] is False
     assert _jaw_check(mask, 10.0, 30.0, 0.0, 15.0) == (False, True, 0.0)  # centre off the bar: no extent
+    # a hole in the bar (no depth there) is part of it: the extent runs through it, a fingertip in it is on the bar
+    holed = mask.copy()
+    holed[25:35, 42:46] = False
+    centre, off, extent = _jaw_check(holed, 40.0, 30.0, 0.0, 15.0)
+    assert centre and off and 18.0 <= extent <= 21.0
+    assert _jaw_check(holed, 36.0, 30.0, 0.0, 8.0)[1] is False  # the tip at u = 44 lands in the hole: on the bar
 
 
 def test_plan_benchmark_rejects_no_repeats() -> None:
