@@ -155,18 +155,19 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
     b = R.T @ C_v
     uc, vr = np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64)
 
-    def affine(M: np.ndarray, k: int) -> np.ndarray:
-        return (M[k, 0] * uc)[u] + (M[k, 1] * vr + M[k, 2])[v]
+    def affine(M: np.ndarray, k: int, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Row k of M (3, 3) applied to (u, v, 1) of the pixels at ``cols``, ``rows``: (N,)."""
+        return (M[k, 0] * uc)[cols] + (M[k, 1] * vr + M[k, 2])[rows]
 
-    pz = zr * affine(A, 2) - b[2]
+    pz = zr * affine(A, 2, u, v) - b[2]
     pixels = np.full((H, W, 2), -1, np.int64)
     out = np.full(h * w, np.inf)
     front = pz > 1e-6
     if front.any():
         if not front.all():
             flat, u, v, zr, pz = flat[front], u[front], v[front], zr[front], pz[front]
-        uf = Kv[0, 0] * (zr * affine(A, 0) - b[0]) / pz + Kv[0, 2]
-        vf = Kv[1, 1] * (zr * affine(A, 1) - b[1]) / pz + Kv[1, 2]
+        uf = Kv[0, 0] * (zr * affine(A, 0, u, v) - b[0]) / pz + Kv[0, 2]
+        vf = Kv[1, 1] * (zr * affine(A, 1, u, v) - b[1]) / pz + Kv[1, 2]
         uu, vv = np.rint(uf).astype(np.int64), np.rint(vf).astype(np.int64)
         inside = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
         pix = pixels.reshape(-1, 2)
@@ -181,9 +182,7 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
         hp, wp = h + 2 * p, w + 2 * p
         near = (uu >= -p) & (uu < w + p) & (vv >= -p) & (vv < h + p)
         un, vn, zn, pzn = u[near], v[near], zr[near], pz[near]
-        r0 = (Ki[0, 0] * uc)[un] + (Ki[0, 1] * vr + Ki[0, 2])[vn]
-        r1 = (Ki[1, 0] * uc)[un] + (Ki[1, 1] * vr + Ki[1, 2])[vn]
-        r2 = (Ki[2, 0] * uc)[un] + (Ki[2, 1] * vr + Ki[2, 2])[vn]
+        r0, r1, r2 = (affine(Ki, k, un, vn) for k in range(3))  # the rays K⁻¹ (u, v, 1)
         cos = np.maximum(np.abs(r0 * n[0] + r1 * n[1] + r2 * n[2]) / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2), 0.2)
         size = (zn * r2 / K[0, 0]) / cos * Kv[0, 0] / pzn
         rn = np.clip(np.ceil((size - 1.0) / 2.0), 0, max_splat_radius).astype(np.int64)
@@ -196,7 +195,7 @@ def top_down_view(depth: np.ndarray, K: np.ndarray, normal: np.ndarray, offset: 
             zb = np.full(hp * wp, np.inf)
             np.minimum.at(zb, idx[sel], pzn[sel])
             zb = zb.reshape(hp, wp)
-            if r > 0:  # cv2's erosion pads with +inf
+            if r > 0:  # the padding keeps the image's border out of every kept pixel's window
                 zb = cv2.erode(zb, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
             np.minimum(padded, zb, out=padded)
         out = padded[p : p + h, p : p + w].reshape(-1).copy()
