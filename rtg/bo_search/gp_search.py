@@ -171,9 +171,10 @@ def imse_points(q: int, done: np.ndarray, rng: np.random.Generator, *, periods: 
 
 
 class _GPSearch(Search):
-    """Shared GP-based loop: fit the GP on the finite history, maximise ``_acquisition`` (kriging believer)."""
+    """Shared GP-based loop: fit the GP on the finite history, maximise ``_acquisition`` (kriging believer).
 
-    default_n_init = 5
+    The initial design has ``n_init`` points, by default 2 (d + 1) (:meth:`_default_n_init`).
+    """
 
     def __init__(self, bounds: object, budget: int = 50, *, n_init: int | None = None, batch_size: int = 1,
                  periodic: object = None, init: str = "sobol", gp_config: GPConfig | None = None,
@@ -196,6 +197,12 @@ class _GPSearch(Search):
         self.n_candidates = int(n_candidates)
         # the GP works on the unit cube; periods are rescaled accordingly
         self._unit_periods = np.where(np.isfinite(self.periods), self.periods / self._span, np.nan)
+
+    def _default_n_init(self) -> int:
+        """2 (d + 1) points (BoTorch's tutorials' initial design): with 5 in every dimension, about half of the
+        Hartmann-6 runs spent their whole budget in the second-best basin (``BENCHMARKS.md``, "Search on standard
+        test functions")."""
+        return 2 * (self.d + 1)
 
     def _reset(self, rng: np.random.Generator) -> None:
         self._gp = GaussianProcess(np.array([[0.0, 1.0]] * self.d), periodic=self._unit_periods,

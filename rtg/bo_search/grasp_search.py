@@ -79,6 +79,9 @@ class GraspSearchConfig:
             ``inner=`` is passed to :func:`plan_grasp`. On the 540 acquisitions of 12 plans it reached at least
             the value of 10 L-BFGS-B iterations from each start in 92 % of them, in half the time
             (``BENCHMARKS.md``, "Planning on a user's image").
+        gp_n_init: the GP methods' initial design, grasps (ignored when ``n_init=`` is passed to
+            :func:`plan_grasp`). One batch: the planner's episodes, soak and timings were measured with it; the
+            library's default for 4 dimensions, 2 (d + 1) = 10, would spend a fifth of a budget of 50 on it.
     """
 
     depth_offset_min: float = DEPTH_OFFSET_RANGE[0]
@@ -89,6 +92,7 @@ class GraspSearchConfig:
     design: str = "when_missed"
     batch_size: int = 5
     inner: InnerConfig = InnerConfig(direct_maxfun=0, n_random=512, polish_maxiter=10, polish="newton")
+    gp_n_init: int = 5
 
     def __post_init__(self) -> None:
         if not 0 <= self.depth_offset_min < self.depth_offset_max:
@@ -101,6 +105,8 @@ class GraspSearchConfig:
         if self.design not in DESIGNS:
             raise ConfigError(f"GraspSearchConfig.design: expected one of {', '.join(DESIGNS)}, found "
                               f"{self.design!r}")
+        if not isinstance(self.gp_n_init, (int, np.integer)) or self.gp_n_init < 0:
+            raise ConfigError(f"GraspSearchConfig.gp_n_init: expected an integer >= 0, found {self.gp_n_init!r}")
         if self.bbox_margin_px < 0 or self.batch_size < 1:
             raise ConfigError(f"GraspSearchConfig: bbox_margin_px >= 0 and batch_size >= 1 expected, found "
                               f"{self.bbox_margin_px}, {self.batch_size}")
@@ -372,6 +378,7 @@ def plan_grasp(depth: np.ndarray, mask: np.ndarray, quality_fn: Callable[[np.nda
         kwargs.setdefault("batch_size", cfg.batch_size)
     if method in ("ucb", "ei"):
         kwargs.setdefault("inner", cfg.inner)
+        kwargs.setdefault("n_init", min(int(cfg.gp_n_init), int(budget)))
     searcher = METHODS[method](bounds, budget, periodic={3: np.pi}, **kwargs)
     res = searcher.maximize(objective, rng)
     G, inside = to_image(res.X)

@@ -137,7 +137,7 @@ class Search:
         if not isinstance(budget, (int, np.integer)) or budget < 1:
             raise SearchError(f"budget: expected an integer >= 1, found {budget!r}")
         self.budget = int(budget)
-        n_init = min(self.default_n_init, self.budget) if n_init is None else n_init
+        n_init = min(self._default_n_init(), self.budget) if n_init is None else n_init
         if not isinstance(n_init, (int, np.integer)) or n_init < 0:
             raise SearchError(f"n_init: expected an integer >= 0, found {n_init!r}")
         if self.budget < n_init:
@@ -157,6 +157,10 @@ class Search:
         self._span = self.bounds[:, 1] - self.bounds[:, 0]
 
     # ------------------------------------------------------------------ helpers
+
+    def _default_n_init(self) -> int:
+        """The initial design's size when ``n_init`` is not given (``default_n_init``; see the subclasses)."""
+        return int(self.default_n_init)
 
     def to_unit(self, X: np.ndarray) -> np.ndarray:
         """(n, d) bounds units -> unit cube."""

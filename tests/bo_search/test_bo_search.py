@@ -198,15 +198,31 @@ def test_yeojohnson_mle_is_scipys_exponent() -> None:
 
 
 def test_defaults_are_the_generalising_ones() -> None:
-    # measured by rtg bench bo-functions (BENCHMARKS.md): Yeo–Johnson warping, ξ = 0, Srinivas β × 0.05
+    # measured by rtg bench bo-functions (BENCHMARKS.md): Yeo–Johnson warping, ξ = 0, Srinivas β × 0.05, an
+    # initial design of 2 (d + 1) points (capped by the budget)
     u, e = GPUCB(BRANIN.bounds), ExpectedImprovement(BRANIN.bounds)
-    assert u.warp == e.warp == "power" and e.xi == 0.0 and u.beta_scale == 0.05 and u.n_init == e.n_init == 5
+    assert u.warp == e.warp == "power" and e.xi == 0.0 and u.beta_scale == 0.05 and u.n_init == e.n_init == 6
+    assert GPUCB(np.array([[0.0, 1.0]] * 6), 120).n_init == 14 and GPUCB(np.array([[0.0, 1.0]] * 6), 10).n_init == 10
+    assert GPUCB(BRANIN.bounds, n_init=3).n_init == 3
+
+
+def test_grasp_search_keeps_its_one_batch_design() -> None:
+    # the planner's GP searches start from one batch of 5, not the library's 2 (d + 1) = 10 for 4 dimensions
+    from rtg.bo_search import GraspSearchConfig, plan_grasp
+
+    depth = np.full((64, 64), 0.7)
+    mask = np.zeros((64, 64), bool)
+    mask[20:44, 24:40] = True
+    res = plan_grasp(depth, mask, lambda G: np.exp(-((G[:, 0] - 32.0) ** 2) / 50.0), method="ucb", budget=12,
+                     rng=0, config=GraspSearchConfig())
+    assert res.result.n_init == 5
 
 
 @pytest.mark.parametrize("cls", [GPUCB, ExpectedImprovement])
 def test_rank_warped_search_converges(cls) -> None:
     # ranks keep only the order: the region of the optimum is found as fast, the last digits more slowly
-    gaps = [_gap(cls, HARTMANN3, 35, s, warp="rank") for s in SEEDS]
+    # (a 5-point design, as the rank warp's users — the seed benchmark, 1 point — start small)
+    gaps = [_gap(cls, HARTMANN3, 35, s, warp="rank", n_init=5) for s in SEEDS]
     rnd = [_gap(RandomSearch, HARTMANN3, 35, s) for s in SEEDS]
     assert max(gaps) < 0.08, gaps
     assert np.mean(gaps) < 0.25 * np.mean(rnd), (gaps, rnd)
