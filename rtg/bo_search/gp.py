@@ -22,6 +22,7 @@ numerically singular (e.g. duplicated inputs with no noise); the jitter used is 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -37,6 +38,14 @@ _SQRT5 = np.sqrt(5.0)
 _potrf = scipy.linalg.lapack.dpotrf
 _potrs = scipy.linalg.lapack.dpotrs
 _LOG2PI = np.log(2.0 * np.pi)
+
+
+@functools.lru_cache(maxsize=8)
+def _upper_mask(n: int) -> np.ndarray:
+    """(n, n) bool, True strictly above the diagonal (read-only, cached per size)."""
+    m = np.triu(np.ones((n, n), dtype=bool), 1)
+    m.flags.writeable = False
+    return m
 
 
 def as_bounds(bounds: object, name: str = "bounds") -> np.ndarray:
@@ -144,6 +153,7 @@ class GaussianProcess:
         self.d = self.bounds.shape[0]
         self.periods = _periods(periodic, self.d)
         self.config = config or GPConfig()
+        self._lo = self.bounds[:, 0]
         self._span = self.bounds[:, 1] - self.bounds[:, 0]
         self._per = np.isfinite(self.periods)
         # distance factor for periodic dims: d = c · |sin(π Δx / p)|, c = p / (π span)
@@ -192,10 +202,10 @@ class GaussianProcess:
     def _base_d2(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """Per-dimension squared distances in unit-cube units: (n, m, d) from unit inputs A (n, d), B (m, d)."""
         D = A[:, None, :] - B[None, :, :]
-        if self._per.any():
-            # Δu · span = Δx;  d = |sin(π Δx / p)| / (π span / p)
-            Dp = np.sin(D * (self._pfreq * self._span)) * self._pscale
-            D = np.where(self._per, Dp, D)
+        if self._idx_per.size:
+            # Δu · span = Δx;  d = |sin(π Δx / p)| / (π span / p), on the periodic dimensions only
+            ip = self._idx_per
+            D[..., ip] = np.sin(D[..., ip] * (self._pfreq[ip] * self._span[ip])) * self._pscale[ip]
         return D * D
 
     def _features(self, A: np.ndarray, ls: np.ndarray) -> np.ndarray:
@@ -210,6 +220,27 @@ class GaussianProcess:
         ang = A[:, self._idx_per] * self._ang
         c = 0.5 * self._pscale[self._idx_per] / ls[self._idx_per]
         return np.hstack([lin, c * np.cos(ang), c * np.sin(ang)])
+
+    def _embed(self, A: np.ndarray, ls_lin: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """:meth:`_features` of unit inputs A (n, d) from the per-length-scale factors ``ls_lin`` (the length
+        scales of the non-periodic dimensions) and ``c`` (the periodic ones' ``c/2ℓ``): (n, d') float64."""
+        nl, npd = self._idx_lin.size, self._idx_per.size
+        out = np.empty((A.shape[0], nl + 2 * npd))
+        if nl:
+            np.divide(A[:, self._idx_lin], ls_lin, out=out[:, :nl])
+        ang = A[:, self._idx_per]
+        ang *= self._ang
+        # cos and sin into contiguous temporaries, as in _features (a transcendental's SIMD loop need not
+        # round a strided output alike); the products are exact in any layout
+        np.multiply(np.cos(ang), c, out=out[:, nl : nl + npd])
+        np.multiply(np.sin(ang), c, out=out[:, nl + npd :])
+        return out
+
+    def _features_fitted(self, A: np.ndarray) -> np.ndarray:
+        """:meth:`_features` at the fitted length scales (factors cached by :meth:`_factorise`): (n, d')."""
+        if not self._idx_per.size:
+            return A / self.lengthscales_
+        return self._embed(A, self._ls_lin, self._c_per)
 
     def _cross_r2(self, A: np.ndarray, B: np.ndarray, ls: np.ndarray) -> np.ndarray:
         """r² between unit inputs A (n, d) and B (m, d): (n, m) float64, via one matrix product."""
@@ -228,6 +259,20 @@ class GaussianProcess:
         out *= np.exp(t, out=t)  # (1 + √5 r + 5r²/3) · exp(−√5 r)
         return out
 
+    def _profile_inplace(self, r2: np.ndarray) -> np.ndarray:
+        """:meth:`_profile` of r2 ≥ 0 (m, n), overwriting r2 (the same floating-point operations)."""
+        if self.config.kernel == "rbf":
+            r2 *= -0.5
+            return np.exp(r2, out=r2)
+        t = np.sqrt(r2)
+        t *= _SQRT5
+        out = 1.0 + t
+        r2 *= 5.0 / 3.0
+        out += r2
+        np.negative(t, out=t)
+        out *= np.exp(t, out=t)
+        return out
+
     def _kernel_unit(self, A: np.ndarray, B: np.ndarray, ls: np.ndarray, s2: float) -> np.ndarray:
         return s2 * self._profile(self._cross_r2(A, B, ls))
 
@@ -241,7 +286,7 @@ class GaussianProcess:
 
     def _cholesky(self, K: np.ndarray) -> tuple[np.ndarray, float]:
         """Lower Cholesky factor of K (+ escalating jitter) and the absolute jitter used."""
-        scale = max(float(K.diagonal().mean()), 1e-300)
+        scale = max(float(np.add.reduce(K.diagonal()) / K.shape[0]), 1e-300)  # = the diagonal's mean
         jitter = 0.0
         rel = self.config.jitter_initial
         n = K.shape[0]
@@ -287,19 +332,24 @@ class GaussianProcess:
         sn2 = float(np.exp(theta[d + 1]))
         n = D2.shape[0]
         D2f = D2.reshape(n * n, d)
-        r2 = (D2f @ inv_ls2).reshape(n, n)
+        r2 = (D2f @ inv_ls2).reshape(n, n)  # ≥ 0: a sum of non-negative terms
+        # in place where the temporaries allow; the floating-point operations are those of the formulas
         if self.config.kernel == "rbf":
-            E = np.exp(-0.5 * r2)
-            Ks = s2 * E
+            E = np.multiply(r2, -0.5, out=r2)
+            Ks = np.exp(E, out=E)
+            Ks *= s2
             dk_fac = Ks  # dk/dlogℓᵢ = k · Dᵢ²
         else:
-            r = np.sqrt(np.maximum(r2, 0.0))
-            t = _SQRT5 * r
-            e = np.exp(np.negative(t))
-            u = 1.0 + t
-            Ks = s2 * (u + (5.0 / 3.0) * r2)
-            Ks *= e
-            dk_fac = s2 * (5.0 / 3.0) * u
+            t = np.sqrt(r2)
+            t *= _SQRT5
+            e = np.negative(t)
+            np.exp(e, out=e)
+            t += 1.0  # u = 1 + √5 r
+            Ks = np.multiply(r2, 5.0 / 3.0, out=r2)
+            Ks += t
+            Ks *= s2
+            Ks *= e  # s² (u + 5r²/3) e^{−√5 r}
+            dk_fac = np.multiply(t, s2 * (5.0 / 3.0), out=t)
             dk_fac *= e  # dk/dlogℓᵢ = fac · Dᵢ²
         K = Ks.copy()
         K.flat[:: n + 1] += sn2
@@ -317,16 +367,19 @@ class GaussianProcess:
             glp[:d] = -z / s
         if not grad:
             return lml + lp
-        Kinv, info = scipy.linalg.lapack.dpotri(L, lower=1)  # K⁻¹ from the factor (lower triangle only)
+        # K⁻¹ from the factor (lower triangle only), in L's place (L is not needed after this)
+        Kinv, info = scipy.linalg.lapack.dpotri(L, lower=1, overwrite_c=1)
         if info != 0:
             Kinv = scipy.linalg.cho_solve((L, True), np.eye(n), check_finite=False)
-        else:  # potri fills the lower triangle; the upper one is L's, which potrf(clean=1) left zero
-            Kinv = Kinv + np.tril(Kinv, -1).T
-        W = np.outer(alpha, alpha) - Kinv  # dLML/dθ = ½ tr(W dK/dθ) = ½ Σ W ∘ dK
+        else:  # potri fills the lower triangle; mirror it into the upper one
+            np.copyto(Kinv, Kinv.T, where=_upper_mask(n))
+        W = np.multiply.outer(alpha, alpha)
+        W -= Kinv  # dLML/dθ = ½ tr(W dK/dθ) = ½ Σ W ∘ dK
         g = np.empty_like(theta)
         WF = W * dk_fac
         g[:d] = 0.5 * (WF.reshape(-1) @ D2f) * inv_ls2
-        g[d] = 0.5 * float(np.sum(W * Ks))
+        np.multiply(W, Ks, out=WF)
+        g[d] = 0.5 * float(np.add.reduce(WF, axis=None))
         g[d + 1] = 0.5 * sn2 * float(np.trace(W))
         return lml + lp, g + glp
 
@@ -358,8 +411,15 @@ class GaussianProcess:
         self._L, self.jitter_ = self._cholesky(K)
         self._alpha = scipy.linalg.cho_solve((self._L, True), self._yt, check_finite=False)
         self._Linv = scipy.linalg.solve_triangular(self._L, np.eye(self._L.shape[0]), lower=True, check_finite=False)
-        self._F = self._features(self._U, self.lengthscales_)  # cached training features for predictions
+        ls = self.lengthscales_
+        self._ls_lin = ls[self._idx_lin]  # the factors of _features_fitted
+        self._c_per = 0.5 * self._pscale[self._idx_per] / ls[self._idx_per]
+        # the training features, built by _features with its allocations: a one-row product FA @ F.T rounds
+        # by F's memory alignment in OpenBLAS's kernels, so a new allocation pattern here moves single-point
+        # predictions in the last bits (and every search after them)
+        self._F = self._features(self._U, ls)
         self._Fn = np.sum(self._F * self._F, axis=1)
+        self._LinvT = self._Linv.T
         self.lml_ = float(-0.5 * self._yt @ self._alpha - np.sum(np.log(np.diag(self._L)))
                           - 0.5 * K.shape[0] * _LOG2PI)
         self._fitted = True
@@ -436,15 +496,17 @@ class GaussianProcess:
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if X.shape[1] != self.d:
             raise InputError(f"X: expected shape (m, {self.d}), found {X.shape}")
-        FA = self._features(self.to_unit(X), self.lengthscales_)
+        FA = self._features_fitted((X - self._lo) / self._span)
         cross = FA @ self._F.T
         cross *= 2.0
-        r2 = np.sum(FA * FA, axis=1)[:, None] + self._Fn[None, :]
+        FA *= FA
+        r2 = np.add.reduce(FA, axis=1)[:, None] + self._Fn
         r2 -= cross
-        Ks = self._profile(np.maximum(r2, 0.0, out=r2))  # (m, n)
+        np.maximum(r2, 0.0, out=r2)
+        Ks = self._profile_inplace(r2)  # (m, n)
         Ks *= self.signal_var_
         mu = Ks @ self._alpha
-        V = Ks @ self._Linv.T  # (m, n) = (L⁻¹ Ksᵀ)ᵀ
+        V = Ks @ self._LinvT  # (m, n) = (L⁻¹ Ksᵀ)ᵀ
         var = self.signal_var_ - np.einsum("mn,mn->m", V, V)
         if include_noise:
             var += self.noise_var_

@@ -131,3 +131,42 @@ def test_bad_inputs() -> None:
         gp.fit(np.zeros((3, 1)), np.array([0.0, np.nan, 1.0]))
     with pytest.raises(SearchError):
         gp.predict(np.zeros((1, 1)))
+
+
+@pytest.mark.parametrize("kernel", ["matern52", "rbf"])
+@pytest.mark.parametrize("periodic", [None, {1: 0.2}, {0: 5.0, 2: 30.0}])
+def test_fast_prediction_path_matches_the_kernel(kernel: str, periodic) -> None:
+    """predict_standardised's in-place path (cached embedding factors) against the covariance written out with
+    the generic kernel, for one point (DIRECT's calls) and a batch; the embedding bit for bit."""
+    rng = np.random.default_rng(4)
+    bounds, X, _, y = _data(rng, n=30)
+    gp = GaussianProcess(bounds, periodic=periodic, config=GPConfig(kernel=kernel)).fit(X, y, rng=rng, n_restarts=1)
+    Xs = rng.uniform(bounds[:, 0], bounds[:, 1], size=(17, 3))
+    Us = gp.to_unit(Xs)
+    np.testing.assert_array_equal(gp._features_fitted(Us), gp._features(Us, gp.lengthscales_))
+    K = gp.kernel(X) + (gp.noise_var_ + gp.jitter_) * np.eye(len(X))
+    Ks = gp.kernel(Xs, X)
+    yt = (y - gp.y_mean_) / gp.y_std_
+    mu_ref = Ks @ np.linalg.solve(K, yt)
+    var_ref = gp.signal_var_ - np.einsum("mn,nm->m", Ks, np.linalg.solve(K, Ks.T))
+    for idx in (slice(0, 1), slice(None)):
+        mu, sd = gp.predict_standardised(Xs[idx])
+        np.testing.assert_allclose(mu, mu_ref[idx], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(sd, np.sqrt(np.maximum(var_ref[idx], 0.0)), rtol=0, atol=1e-7)
+
+
+def test_lml_leaves_its_inputs_alone() -> None:
+    """The in-place likelihood works on its own temporaries: the stored distances and outputs are unchanged and
+    a second call returns the same value and gradient."""
+    rng = np.random.default_rng(5)
+    bounds, X, _, y = _data(rng, n=20)
+    for kernel in ("matern52", "rbf"):
+        gp = GaussianProcess(bounds, periodic={1: 0.2}, config=GPConfig(kernel=kernel)).fit(X, y, optimize=False)
+        D2, yt = gp._D2.copy(), gp._yt.copy()
+        theta = np.array([np.log(0.4), np.log(0.25), np.log(0.8), np.log(1.3), np.log(0.03)])
+        v1, g1 = gp.log_marginal_likelihood(theta, grad=True)
+        v2, g2 = gp.log_marginal_likelihood(theta, grad=True)
+        np.testing.assert_array_equal(gp._D2, D2)
+        np.testing.assert_array_equal(gp._yt, yt)
+        assert v1 == v2
+        np.testing.assert_array_equal(g1, g2)
