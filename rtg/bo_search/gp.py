@@ -48,6 +48,25 @@ def _upper_mask(n: int) -> np.ndarray:
     return m
 
 
+@functools.lru_cache(maxsize=8)
+def _triangle(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices into an (n, n) C-ordered matrix of its upper triangle (diagonal included), row by row,
+    and of the mirrored entries: two (n (n + 1) / 2,) int arrays (read-only, cached per size)."""
+    i, j = np.triu_indices(n)
+    up, lo = i * n + j, j * n + i
+    up.flags.writeable = False
+    lo.flags.writeable = False
+    return up, lo
+
+
+def _mirror(v: np.ndarray, up: np.ndarray, lo: np.ndarray, n: int) -> np.ndarray:
+    """The symmetric (n, n) matrix whose upper triangle (flat indices ``up``) and its mirror (``lo``) hold v."""
+    out = np.empty(n * n)
+    out[up] = v
+    out[lo] = v
+    return out.reshape(n, n)
+
+
 def as_bounds(bounds: object, name: str = "bounds") -> np.ndarray:
     """Validate and return search bounds as a float64 ``(d, 2)`` array of ``[low, high]`` rows.
 
@@ -323,21 +342,29 @@ class GaussianProcess:
         if not hasattr(self, "_D2"):
             raise SearchError("GaussianProcess: call fit(X, y) before log_marginal_likelihood")
         theta = self.log_params if log_params is None else np.asarray(log_params, dtype=np.float64)
-        return self._lml(theta, self._D2, self._yt, grad=grad, include_prior=include_prior)
+        return self._lml(theta, grad=grad, include_prior=include_prior)
 
-    def _lml(self, theta: np.ndarray, D2: np.ndarray, yt: np.ndarray, *, grad: bool, include_prior: bool):
+    def _lml(self, theta: np.ndarray, *, grad: bool, include_prior: bool):
+        """Log marginal likelihood (and gradient) of the stored data at ``theta`` (:meth:`log_marginal_likelihood`).
+
+        The kernel's terms are computed on the upper triangle of the (symmetric) distance matrix and mirrored:
+        each entry is the same floating-point expression of the same distances, so the matrices are those of the
+        full computation, at half the elementwise work.
+        """
         d = self.d
         inv_ls2 = np.exp(-2.0 * theta[:d])
         s2 = float(np.exp(theta[d]))
         sn2 = float(np.exp(theta[d + 1]))
-        n = D2.shape[0]
-        D2f = D2.reshape(n * n, d)
-        r2 = (D2f @ inv_ls2).reshape(n, n)  # ≥ 0: a sum of non-negative terms
+        D2f, yt = self._D2f, self._yt
+        n = yt.shape[0]
+        up, lo = _triangle(n)
+        r2 = self._D2u @ inv_ls2  # (n (n + 1) / 2,) ≥ 0: a sum of non-negative terms
         # in place where the temporaries allow; the floating-point operations are those of the formulas
         if self.config.kernel == "rbf":
             E = np.multiply(r2, -0.5, out=r2)
             Ks = np.exp(E, out=E)
             Ks *= s2
+            Ks = _mirror(Ks, up, lo, n)
             dk_fac = Ks  # dk/dlogℓᵢ = k · Dᵢ²
         else:
             t = np.sqrt(r2)
@@ -351,6 +378,7 @@ class GaussianProcess:
             Ks *= e  # s² (u + 5r²/3) e^{−√5 r}
             dk_fac = np.multiply(t, s2 * (5.0 / 3.0), out=t)
             dk_fac *= e  # dk/dlogℓᵢ = fac · Dᵢ²
+            Ks, dk_fac = _mirror(Ks, up, lo, n), _mirror(dk_fac, up, lo, n)
         K = Ks.copy()
         K.flat[:: n + 1] += sn2
         try:
@@ -399,6 +427,9 @@ class GaussianProcess:
         self.X_ = X.copy()
         self._U = self.to_unit(X)
         self._D2 = self._base_d2(self._U, self._U)
+        n = X.shape[0]
+        self._D2f = self._D2.reshape(n * n, self.d)
+        self._D2u = self._D2f[_triangle(n)[0]]  # the upper triangle's rows, for the likelihood
         self.y_mean_ = float(np.mean(y))
         sd = float(np.std(y))
         self.y_std_ = sd if sd > 1e-12 * max(1.0, abs(self.y_mean_)) else 1.0
@@ -460,7 +491,7 @@ class GaussianProcess:
                 starts.append(rng.uniform(lo, hi))
 
         def f(theta: np.ndarray) -> tuple[float, np.ndarray]:
-            v, g = self._lml(theta, self._D2, self._yt, grad=True, include_prior=True)
+            v, g = self._lml(theta, grad=True, include_prior=True)
             return -v, -g
 
         best_v, best_t = np.inf, starts[0]
