@@ -116,6 +116,16 @@ def test_runner_summary_resume_and_report(tmp_path, model, monkeypatch):
     monkeypatch.setattr(runner, "_run_one", lambda c: calls.append(c) or {})
     rep2 = run_episodes(cfg, tmp_path, resume=True, progress=False)
     assert calls == [] and rep2["counts"] == rep["counts"]
+    # a run killed while writing its last record: the torn line is dropped and that episode runs again
+    log = tmp_path / "episodes.jsonl"
+    log.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    monkeypatch.undo()
+    monkeypatch.setattr("rtg.planning.scoring.resolve_model", lambda path: model)
+    rep3 = run_episodes(cfg, tmp_path, resume=True, progress=False)
+    strip = [{k: v for k, v in r.items() if k not in ("timings", "seconds")} for r in rep["episodes"]]
+    assert [{k: v for k, v in r.items() if k not in ("timings", "seconds")} for r in rep3["episodes"]] == strip
+    again = [json.loads(ln) for ln in log.read_text().splitlines()]
+    assert log.read_text().endswith("\n") and [r["seed"] for r in again] == [r["seed"] for r in rep["episodes"]]
     md = markdown_report(rep)
     assert "object discovery" in md and "robot grasping" in md and "robot reaching" in md
     assert json.loads((tmp_path / "report.json").read_text())["n"] == 2
