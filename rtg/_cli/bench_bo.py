@@ -9,7 +9,8 @@ JSON (``--json PATH``):
   ``final_median``, ``seconds``;
 * ``overhead``: ms per iteration (GP fit + acquisition) at 100 observations in 4-D, BLAS on one thread, with
   ``baseline`` timings measured in the same run (``cholesky_ms``, ``sklearn_fit_ms``) and the ratios
-  ``ratio_cholesky`` / ``ratio_sklearn_fit`` per method;
+  ``ratio_cholesky`` / ``ratio_sklearn_fit`` per method, and under ``peers`` the installed peers' ms per
+  iteration on the same history;
 * ``config.metric``: ``signed`` (default; ε in force closure, minus the wrench-space distance to force closure
   otherwise, misses/collisions at a floor below every signed value) or ``eps`` (0 without force closure).
   Levels are always ``best_so_far ≥ (1 − p/100) · y*`` with y* > 0 the optimum of ε (equal for both
@@ -91,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         partial.unlink()  # a fresh run
     out = run_benchmark(cfg, progress=not args.quiet, plot_dir=args.out, checkpoint=partial)
     if not args.no_overhead:
-        out["overhead"] = measure_overhead()
+        out["overhead"] = measure_overhead(peers=True)
     out["wall_seconds"] = time.perf_counter() - t0
     for dims, objs in out["results"].items():
         print(f"{dims}-D  trials to 20/10/5 % (median [q1, q3]; reached/seeds)")

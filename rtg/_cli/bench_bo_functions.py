@@ -8,7 +8,8 @@ JSON (``--json PATH``, default ``bench/bo_functions/bench.json``):
   spends choosing one round's points (model fit + acquisition; contended on a shared machine);
 * ``results[function]``: also ``d``, ``f_max``, ``budgets`` (``--budget-factors`` × d);
 * ``overhead``: GP-UCB / EI ms per iteration at 100 observations in 4-D, BLAS on one thread
-  (:func:`rtg.bench.bo.measure_overhead`), unless ``--no-overhead``;
+  (:func:`rtg.bench.bo.measure_overhead`), and under ``peers`` the installed peers' on the same history,
+  unless ``--no-overhead``;
 * ``config``, ``plots`` (one ``convergence_<function>.png`` per function under ``--out``), ``wall_seconds``.
 
 Finished (function, budget, method, seed) cells are appended to ``PATH.cells.jsonl`` as they finish (seed by
@@ -61,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     out = run_function_benchmark(cfg, checkpoint=cells, plot_dir=args.out or args.json.parent,
                                  progress=not args.quiet, run_missing=not args.summarise_only)
     if not args.no_overhead:
-        out["overhead"] = measure_overhead()
+        out["overhead"] = measure_overhead(peers=True)
     out["wall_seconds"] = time.perf_counter() - t0
     print("simple regret after the budget: median [q1, q3]")
     for line in format_table(out):

@@ -645,7 +645,33 @@ def _baselines(U: np.ndarray, y: np.ndarray, repeats: int) -> dict:
     return out
 
 
-def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: int = 0) -> dict:
+def _peer_overhead(U: np.ndarray, y: np.ndarray, bounds: np.ndarray, repeats: int, rng: np.random.Generator) -> dict:
+    """ms per iteration of each installed peer (:mod:`rtg.bench.bo_peers`, documented defaults) on the history
+    (U, y): the median over ``repeats`` of one round with ``n − 1`` observations known and the n-th arriving
+    (scikit-optimize: ``tell`` — GP refit and its acquisition's maximisation — then ``ask``; BoTorch: the
+    ``SingleTaskGP`` fit and ``optimize_acqf``), BLAS and torch on one thread."""
+    from rtg.bench.bo_peers import peer_available
+
+    out: dict = {}
+    n = U.shape[0]
+    for name in ("skopt", "botorch"):
+        if not peer_available(name):
+            continue
+        times = []
+        for _ in range(repeats):
+            s = PEERS[name](bounds, n + 1)
+            s._reset(rng)
+            if name == "skopt":
+                s._tell(U[:-1], y[:-1])  # the history before this round (untimed)
+            t0 = time.perf_counter()
+            s._propose(1, U, y, rng)
+            times.append((time.perf_counter() - t0) * 1e3)
+        out[name] = {"ms_per_iter": float(np.median(times)), "repeats": repeats}
+    return out
+
+
+def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: int = 0,
+                     peers: bool = False, peer_repeats: int = 3) -> dict:
     """Milliseconds per search iteration (GP fit + acquisition maximisation) at ``n_obs`` observations.
 
     The history is ``n_obs`` Sobol points of a smooth 4-D test function with a periodic last dimension; each
@@ -655,10 +681,14 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
     (:func:`_baselines`) give machine-independent ratios: ``ratio_cholesky`` = ms_per_iter / one Cholesky
     solve of the same size, ``ratio_sklearn_fit`` = ms_per_iter / one scikit-learn GP fit of the same data.
 
+    With ``peers``, the installed peers (scikit-optimize, BoTorch) are timed on the same history
+    (:func:`_peer_overhead`, median of ``peer_repeats`` rounds) under ``"peers"``.
+
     Returns:
         ``{"ucb": {...}, "ei": {...}, "ei_fa": {...}, "baseline": {...}, "n_obs", "d"}`` (``ei_fa``: EI with
         ``failure_below``, which fits a second GP on success labels); per method ``ms_warm``,
-        ``ms_multistart``, ``ms_per_iter``, ``ratio_cholesky``, ``ratio_sklearn_fit`` (None without sklearn).
+        ``ms_multistart``, ``ms_per_iter``, ``ratio_cholesky``, ``ratio_sklearn_fit`` (None without sklearn);
+        with ``peers`` also ``"peers": {name: {"ms_per_iter", "repeats"}}``.
     """
     rng = np.random.default_rng(seed)
     bounds = np.array([[0.0, 1.0]] * (d - 1) + [[-np.pi / 2, np.pi / 2]])
@@ -693,6 +723,16 @@ def measure_overhead(*, n_obs: int = 100, d: int = 4, repeats: int = 10, seed: i
         out[name] = {"ms_warm": mw, "ms_multistart": mm, "ms_per_iter": per,
                      "ratio_cholesky": per / base["cholesky_ms"],
                      "ratio_sklearn_fit": None if base["sklearn_fit_ms"] is None else per / base["sklearn_fit_ms"]}
+    if peers:
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            with _single_thread_blas():
+                out["peers"] = _peer_overhead(U, y, bounds, peer_repeats, rng)
+        finally:
+            torch.set_num_threads(threads)
     return out
 
 

@@ -317,3 +317,12 @@ def test_bench_config_builds_its_wrench_model_from_its_fields() -> None:
     assert b.wrench_model() == WrenchModel.preset("benchmark", mu_mean=0.7, normal_model="patch", pad_rays=2,
                                                   crease_angle=40.0)
     assert BenchConfig().wrench_model() == WrenchModel.preset("benchmark")
+
+
+def test_measure_overhead_times_the_installed_peers_on_the_same_history() -> None:
+    pytest.importorskip("skopt")
+    from rtg.bench.bo import measure_overhead
+
+    o = measure_overhead(n_obs=15, repeats=1, peers=True, peer_repeats=1)
+    assert o["peers"]["skopt"]["ms_per_iter"] > 0 and o["peers"]["skopt"]["repeats"] == 1
+    assert "peers" not in measure_overhead(n_obs=15, repeats=1)
