@@ -413,6 +413,14 @@ class GaussianProcess:
 
     # ------------------------------------------------------------------ fit / predict
 
+    def _set_distances(self) -> None:
+        """Per-dimension squared distances of the stored unit inputs: ``_D2`` (n, n, d), its (n², d) view
+        ``_D2f`` and the upper triangle's rows ``_D2u`` (n (n + 1) / 2, d), which the likelihood reads."""
+        n = self._U.shape[0]
+        self._D2 = self._base_d2(self._U, self._U)
+        self._D2f = self._D2.reshape(n * n, self.d)
+        self._D2u = self._D2f[_triangle(n)[0]]
+
     def _set_data(self, X: np.ndarray, y: np.ndarray) -> None:
         X = np.asarray(X, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
@@ -426,10 +434,7 @@ class GaussianProcess:
             raise InputError("X, y: expected finite values (drop NaN evaluations before fitting)")
         self.X_ = X.copy()
         self._U = self.to_unit(X)
-        self._D2 = self._base_d2(self._U, self._U)
-        n = X.shape[0]
-        self._D2f = self._D2.reshape(n * n, self.d)
-        self._D2u = self._D2f[_triangle(n)[0]]  # the upper triangle's rows, for the likelihood
+        self._set_distances()
         self.y_mean_ = float(np.mean(y))
         sd = float(np.std(y))
         self.y_std_ = sd if sd > 1e-12 * max(1.0, abs(self.y_mean_)) else 1.0
@@ -515,7 +520,7 @@ class GaussianProcess:
         y = np.asarray(y, dtype=np.float64)
         g.X_, g.y_ = X.copy(), y.copy()
         g._U = g.to_unit(X)
-        g._D2 = g._base_d2(g._U, g._U)
+        g._set_distances()
         g._yt = (y - self.y_mean_) / self.y_std_
         g._factorise()
         return g

@@ -170,3 +170,20 @@ def test_lml_leaves_its_inputs_alone() -> None:
         np.testing.assert_array_equal(gp._yt, yt)
         assert v1 == v2
         np.testing.assert_array_equal(g1, g2)
+
+
+def test_conditioned_copy_has_the_likelihood_of_its_own_data() -> None:
+    """condition() gives a GP on other data with the same hyperparameters: its likelihood (and gradient) is that
+    of a fresh GP fitted without optimisation on those data with those hyperparameters and output scaling."""
+    rng = np.random.default_rng(6)
+    bounds, X, _, y = _data(rng, n=24)
+    gp = GaussianProcess(bounds, periodic={1: 0.2}).fit(X[:16], y[:16], rng=rng, n_restarts=1)
+    cond = gp.condition(X, y)
+    ref = GaussianProcess(bounds, periodic={1: 0.2})
+    ref.set_params(gp.lengthscales_, gp.signal_var_, gp.noise_var_)
+    ref.fit(X, y, optimize=False)
+    ref._yt = (y - gp.y_mean_) / gp.y_std_  # the parent's output scaling, as condition keeps it
+    v, g = cond.log_marginal_likelihood(grad=True)
+    v_ref, g_ref = ref.log_marginal_likelihood(gp.log_params, grad=True)
+    assert v == pytest.approx(v_ref, rel=1e-12)
+    np.testing.assert_allclose(g, g_ref, rtol=1e-10, atol=1e-12)
