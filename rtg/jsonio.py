@@ -2,7 +2,8 @@
 
 Every JSON file rtg writes goes through :func:`write_json`, every JSON line through :func:`dumps`, so that
 strict parsers (jq, JavaScript, ``json.loads(..., parse_constant=...)``) read them. :func:`atomic_path`
-is the one temp-file-then-rename helper for other files (checkpoints, CSV).
+is the one temp-file-then-rename helper for other files (checkpoints, CSV), and :func:`complete_lines` the one
+reader of the JSON-lines checkpoints that long runs append to.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["write_json", "dumps", "to_strict", "atomic_path"]
+__all__ = ["write_json", "dumps", "to_strict", "atomic_path", "complete_lines"]
 
 
 def to_strict(obj: Any) -> Any:
@@ -67,6 +68,25 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def complete_lines(path: str | os.PathLike[str], *, repair: bool = True) -> list[str]:
+    """The newline-terminated lines of an appended-to file (JSON lines), without their newlines.
+
+    A last line without its newline — the writer was stopped while writing it — is dropped; with ``repair`` it
+    is also cut from the file (atomically, :func:`atomic_path`), so that the run about to resume appends on a
+    fresh line instead of onto the torn one. Readers that do not write (a summary) pass ``repair=False``: the
+    file may be another process's, still being appended to.
+    """
+    path = Path(path)
+    lines = path.read_text().splitlines(keepends=True)
+    if lines and not lines[-1].endswith("\n"):
+        lines.pop()
+        if not repair:
+            return [ln[:-1] for ln in lines]
+        with atomic_path(path) as tmp:
+            tmp.write_text("".join(lines))
+    return [ln[:-1] for ln in lines]
 
 
 def write_json(obj: Any, path: str | os.PathLike[str], *, indent: int | None = 2, sort_keys: bool = False) -> None:

@@ -63,3 +63,17 @@ def test_atomic_path_names_are_unique_and_removed_on_error(tmp_path):
         c.write_text("3")
         raise RuntimeError("boom")
     assert target.read_text() == "1" and sorted(p.name for p in tmp_path.iterdir()) == ["f.txt"]
+
+
+def test_complete_lines_drops_a_torn_last_line(tmp_path) -> None:
+    from rtg.jsonio import complete_lines
+
+    p = tmp_path / "log.jsonl"
+    p.write_text('{"a": 1}\n{"b": 2}\n{"c": ')
+    assert complete_lines(p, repair=False) == ['{"a": 1}', '{"b": 2}']
+    assert p.read_text().endswith('{"c": ')  # a reader that does not write leaves the file alone
+    assert complete_lines(p) == ['{"a": 1}', '{"b": 2}']
+    assert p.read_text() == '{"a": 1}\n{"b": 2}\n'  # repaired: the next append starts a fresh line
+    assert complete_lines(p) == ['{"a": 1}', '{"b": 2}']
+    (tmp_path / "empty.jsonl").write_text("")
+    assert complete_lines(tmp_path / "empty.jsonl") == []

@@ -43,7 +43,7 @@ from rtg.bo_search.functions import TEST_FUNCTIONS, TestFunction
 from rtg.bo_search.grasp_search import METHODS
 from rtg.bo_search.search import Search
 from rtg.errors import ConfigError
-from rtg.jsonio import dumps
+from rtg.jsonio import complete_lines, dumps
 
 __all__ = ["FUNCTION_METHODS", "FunctionBenchConfig", "run_function_benchmark", "make_method", "summarise"]
 
@@ -133,11 +133,12 @@ def _key(fn: str, budget: int, method: str, seed: int) -> str:
     return f"{fn}|{budget}|{method}|{seed}"
 
 
-def _load_cells(path: Path | None, cfg: dict) -> dict[str, dict]:
-    """Finished cells of an interrupted run (JSON lines; a torn last line is dropped)."""
+def _load_cells(path: Path | None, cfg: dict, *, repair: bool = True) -> dict[str, dict]:
+    """Finished cells of an interrupted run (JSON lines; a torn last line is dropped, and with ``repair`` cut
+    from the file, :func:`~rtg.jsonio.complete_lines`)."""
     if path is None or not path.exists():
         return {}
-    lines = path.read_text().splitlines()
+    lines = complete_lines(path, repair=repair)
     if not lines:
         return {}
     try:
@@ -152,7 +153,7 @@ def _load_cells(path: Path | None, cfg: dict) -> dict[str, dict]:
         try:
             c = json.loads(ln)
         except ValueError:
-            continue  # interrupted while writing this line
+            continue  # a record appended onto a torn line by a run from before the repair
         cells[c["key"]] = c
     return cells
 
@@ -193,7 +194,7 @@ def run_function_benchmark(cfg: FunctionBenchConfig, *, checkpoint: Path | None 
     from tqdm import tqdm
 
     cfg_dict = cfg.as_dict()
-    cells = _load_cells(checkpoint, cfg_dict)
+    cells = _load_cells(checkpoint, cfg_dict, repair=run_missing)
     fh = None
     if checkpoint is not None:
         checkpoint.parent.mkdir(parents=True, exist_ok=True)

@@ -39,7 +39,7 @@ import numpy as np
 
 from rtg.bo_search.grasp_search import SEARCH_METHODS, GraspObjective, grasp_objective, plan_grasp
 from rtg.errors import ConfigError, SearchError
-from rtg.jsonio import atomic_path, dumps
+from rtg.jsonio import atomic_path, complete_lines, dumps
 
 __all__ = ["PipelineSearchConfig", "run_pipeline_search_benchmark", "summarise", "dense_optimum", "format_table",
            "paired_episodes"]
@@ -268,11 +268,10 @@ def _checkpoint(path: Path, cfg: PipelineSearchConfig, resume: bool) -> dict[int
         with atomic_path(path) as tmp:
             tmp.write_text(head)
         return {}
-    text = path.read_text()
-    lines = text.splitlines(keepends=True)
+    lines = complete_lines(path)  # a torn last scene is dropped (and cut from the file): it runs again
     try:
         found = json.loads(lines[0])["config"]
-    except (ValueError, KeyError, TypeError) as e:
+    except (IndexError, ValueError, KeyError, TypeError) as e:
         raise ConfigError(f"{path}: not a pipeline-search checkpoint ({e}); delete it or run without --resume") from e
     want = json.loads(head)["config"]
     if found != want:
@@ -280,16 +279,9 @@ def _checkpoint(path: Path, cfg: PipelineSearchConfig, resume: bool) -> dict[int
         raise ConfigError(f"{path}: checkpoint of another config ({', '.join(diff)} differ); run with its settings "
                           f"or without --resume")
     done: dict[int, dict[str, Any]] = {}
-    good = [lines[0]]
     for ln in lines[1:]:
-        if not ln.endswith("\n"):
-            break  # torn last line: interrupted while writing it
         rec = json.loads(ln)
         done[int(rec["scene"])] = rec
-        good.append(ln)
-    if len(good) != len(lines):
-        with atomic_path(path) as tmp:
-            tmp.write_text("".join(good))
     return done
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from rtg.bo_search.grasp_search import SEARCH_METHODS
 from rtg.errors import ConfigError
 from rtg.eval import summarize_rate
-from rtg.jsonio import atomic_path, dumps, write_json
+from rtg.jsonio import complete_lines, dumps, write_json
 from rtg.pipeline.config import STAGES, EpisodeConfig
 
 __all__ = ["EpisodesConfig", "episode_configs", "run_episodes", "summarize", "markdown_report"]
@@ -182,18 +182,10 @@ def run_episodes(
         out.mkdir(parents=True, exist_ok=True)
         log_path = out / "episodes.jsonl"
         if resume and log_path.exists():
-            lines = log_path.read_text().splitlines(keepends=True)
-            good = []
-            for line in lines:
-                if not line.endswith("\n"):
-                    break  # torn last line: interrupted while writing it; that episode runs again
+            for line in complete_lines(log_path):  # a torn last record is dropped: that episode runs again
                 if line.strip():
                     r = json.loads(line)
                     done[(r["seed"], r["search"])] = r
-                good.append(line)
-            if len(good) != len(lines):
-                with atomic_path(log_path) as tmp:
-                    tmp.write_text("".join(good))
         elif log_path.exists():
             log_path.unlink()
         log = log_path.open("a")
