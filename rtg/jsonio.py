@@ -82,10 +82,9 @@ def complete_lines(path: str | os.PathLike[str], *, repair: bool = True) -> list
     lines = path.read_text().splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
         lines.pop()
-        if not repair:
-            return [ln[:-1] for ln in lines]
-        with atomic_path(path) as tmp:
-            tmp.write_text("".join(lines))
+        if repair:
+            with atomic_path(path) as tmp:
+                tmp.write_text("".join(lines))
     return [ln[:-1] for ln in lines]
 
 

@@ -59,7 +59,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from rtg.bench.bo_peers import PEERS
+from rtg.bench.bo_peers import PEERS, peer_available
 from rtg.bench.plots import save_figure
 from rtg.bo_search.gp_search import GPUCB, UNINFORMED, WARPS, ExpectedImprovement
 from rtg.bo_search.grasp_search import METHODS
@@ -650,8 +650,6 @@ def _peer_overhead(U: np.ndarray, y: np.ndarray, bounds: np.ndarray, repeats: in
     (U, y): the median over ``repeats`` of one round with ``n − 1`` observations known and the n-th arriving
     (scikit-optimize: ``tell`` — GP refit and its acquisition's maximisation — then ``ask``; BoTorch: the
     ``SingleTaskGP`` fit and ``optimize_acqf``), BLAS and torch on one thread."""
-    from rtg.bench.bo_peers import peer_available
-
     out: dict = {}
     n = U.shape[0]
     for name in ("skopt", "botorch"):
